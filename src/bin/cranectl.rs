@@ -1,0 +1,2 @@
+//! cranectl placeholder while the workspace is assembled.
+fn main() {}

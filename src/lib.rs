@@ -1,0 +1,1 @@
+//! crane-rt: binaries (`cranectl`, later the rig processes) and system tests.
