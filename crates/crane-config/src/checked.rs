@@ -1,0 +1,487 @@
+//! Validation of the raw file into checked types.
+
+use crate::raw::{RawConfig, RawCrane, RawDisturbance, RawFriction};
+use crate::{ConfigError, FieldError};
+use crane_control::{
+    AnyController, ForceLimit, FrictionFeedForward, Limited, Lqr, LqrGain, Smc, SmcGains,
+};
+use crane_metrics::MetricsSpec;
+use crane_plant::{CraneParams, Disturbance, Friction, Plant, State};
+use crane_sensing::SensorSpec;
+use std::f64::consts::FRAC_PI_2;
+use std::fmt;
+
+/// A checked configuration. Every field holds a value inside its documented range.
+#[derive(Debug, Clone)]
+pub struct Config {
+    /// The simulated plant (the truth).
+    pub plant: PlantConfig,
+    /// Integrator settings.
+    pub simulation: SimulationConfig,
+    /// The simulated sensors.
+    pub sensors: SensorSpec,
+    /// The controller.
+    pub control: ControlConfig,
+    /// How moves are scored.
+    pub metrics: MetricsConfig,
+    /// Where it came from (for error messages of later stages).
+    pub source_name: String,
+    pub(crate) raw: RawConfig,
+}
+
+/// `[plant]`: the simulated crane.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlantConfig {
+    /// Masses, rope length, gravity.
+    pub params: CraneParams,
+    /// Rail friction, eq. (3).
+    pub friction: Friction,
+    /// State at the start of a run.
+    pub initial: State,
+    /// External disturbance.
+    pub disturbance: Disturbance,
+}
+
+/// `[simulation]`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimulationConfig {
+    /// RK4 steps per control period, `1..=1000`.
+    pub rk4_substeps: u32,
+}
+
+/// `[metrics]`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MetricsConfig {
+    /// The thresholds of `crane-metrics`.
+    pub spec: MetricsSpec,
+}
+
+/// Which control law runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ControllerKind {
+    /// Eq. (44).
+    Lqr,
+    /// Eq. (45).
+    Smc,
+}
+
+impl ControllerKind {
+    /// Every kind, in the order the CLI lists them.
+    pub const ALL: [ControllerKind; 2] = [ControllerKind::Lqr, ControllerKind::Smc];
+
+    /// The name used in the config and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            ControllerKind::Lqr => "lqr",
+            ControllerKind::Smc => "smc",
+        }
+    }
+
+    /// The kind called `name`.
+    pub fn from_name(name: &str) -> Option<ControllerKind> {
+        ControllerKind::ALL.into_iter().find(|k| k.name() == name)
+    }
+}
+
+impl fmt::Display for ControllerKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// `[control]`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControlConfig {
+    /// The law.
+    pub kind: ControllerKind,
+    /// The control period.
+    pub period_s: f64,
+    /// The force limit.
+    pub max_force_n: f64,
+    /// Default set-point.
+    pub target_m: f64,
+    /// Add the identified-friction feed-forward to the baselines.
+    pub friction_feedforward: bool,
+    /// What the model-based laws believe about the crane.
+    pub model: CraneParams,
+    /// Identified friction, for the feed-forward.
+    pub identified_friction: Friction,
+    /// LQR gain: designed or given.
+    pub lqr: LqrGain,
+    /// SMC gains.
+    pub smc: SmcGains,
+}
+
+impl ControlConfig {
+    /// Build the configured controller, force limit included. An LQR design that has no
+    /// stabilising solution is refused like an out-of-range value.
+    pub fn build(&self, source_name: &str) -> Result<Limited<AnyController>, ConfigError> {
+        let ff = self.friction_feedforward.then_some(FrictionFeedForward {
+            identified: self.identified_friction,
+        });
+        let design = |field: &str, message: String| ConfigError::Design {
+            source_name: source_name.to_string(),
+            field: field.to_string(),
+            message,
+        };
+        let law = match self.kind {
+            ControllerKind::Lqr => AnyController::Lqr(
+                Lqr::new(&self.model, self.lqr, ff, self.period_s)
+                    .map_err(|e| design("control.lqr", e.to_string()))?,
+            ),
+            ControllerKind::Smc => AnyController::Smc(
+                Smc::new(&self.model, self.smc, ff, self.period_s)
+                    .map_err(|e| design("control.smc", e.to_string()))?,
+            ),
+        };
+        Ok(Limited::new(law, ForceLimit::new(self.max_force_n)))
+    }
+}
+
+impl Config {
+    /// The simulated plant at the control period.
+    pub fn plant_model(&self) -> Plant {
+        Plant::new(
+            self.plant.params,
+            self.plant.friction,
+            self.plant.disturbance,
+            self.control.period_s,
+            self.simulation.rk4_substeps,
+        )
+    }
+
+    /// The configuration with `overrides` (same schema, e.g. from command-line flags)
+    /// laid over it and validated again; errors name `source_name`.
+    pub fn with_overrides(&self, overrides: toml::Table, source_name: &str) -> Result<Config, ConfigError> {
+        let mut base = match toml::Value::try_from(&self.raw) {
+            Ok(toml::Value::Table(t)) => t,
+            _ => toml::Table::new(),
+        };
+        for (k, v) in overrides {
+            match (base.get_mut(&k), v) {
+                (Some(toml::Value::Table(b)), toml::Value::Table(u)) => b.extend(u),
+                (_, v) => {
+                    base.insert(k, v);
+                }
+            }
+        }
+        let mut cfg = Config::from_table(base, source_name)?;
+        cfg.source_name = self.source_name.clone();
+        Ok(cfg)
+    }
+}
+
+/// An interval, open or closed at each end. `contains` is written as "inside", so a
+/// NaN is never contained.
+#[derive(Clone, Copy)]
+struct Range {
+    lo: f64,
+    lo_open: bool,
+    hi: f64,
+    hi_open: bool,
+}
+
+const fn closed(lo: f64, hi: f64) -> Range {
+    Range { lo, lo_open: false, hi, hi_open: false }
+}
+const fn open_closed(lo: f64, hi: f64) -> Range {
+    Range { lo, lo_open: true, hi, hi_open: false }
+}
+const fn open(lo: f64, hi: f64) -> Range {
+    Range { lo, lo_open: true, hi, hi_open: true }
+}
+
+impl Range {
+    fn contains(&self, v: f64) -> bool {
+        let above = if self.lo_open { v > self.lo } else { v >= self.lo };
+        let below = if self.hi_open { v < self.hi } else { v <= self.hi };
+        above && below
+    }
+}
+
+impl fmt::Display for Range {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let lo = if self.lo_open { "<" } else { "<=" };
+        let hi = if self.hi_open { "<" } else { "<=" };
+        write!(f, "{} {lo} value {hi} {} (finite)", self.lo, self.hi)
+    }
+}
+
+// Ranges: wide enough for any lab or industrial crane, narrow enough to catch a unit
+// error (grams for kilograms, degrees for radians) or a missing minus sign.
+const MASS: Range = open_closed(0.0, 1.0e4);
+const LENGTH: Range = open_closed(0.0, 100.0);
+const GRAVITY: Range = open_closed(0.0, 100.0);
+const COULOMB: Range = closed(0.0, 1.0e4);
+const COULOMB_VELOCITY: Range = open_closed(0.0, 10.0);
+const QUADRATIC: Range = closed(-1.0e4, 0.0);
+const POSITION: Range = closed(-1.0e3, 1.0e3);
+const VELOCITY: Range = closed(-100.0, 100.0);
+const ANGLE: Range = open(-FRAC_PI_2, FRAC_PI_2);
+const RATE: Range = closed(-100.0, 100.0);
+const TIME: Range = closed(0.0, 1.0e6);
+const DURATION: Range = open_closed(0.0, 1.0e6);
+const FORCE: Range = closed(-1.0e5, 1.0e5);
+const FREQUENCY: Range = open_closed(0.0, 1.0e3);
+const PHASE: Range = closed(-1.0e3, 1.0e3);
+const COUNTS: Range = open_closed(0.0, 1.0e12);
+const NOISE_M: Range = closed(0.0, 1.0);
+const NOISE_RAD: Range = closed(0.0, 1.0);
+const TAU: Range = closed(0.0, 10.0);
+const PERIOD: Range = closed(1.0e-5, 1.0);
+const MAX_FORCE: Range = open_closed(0.0, 1.0e5);
+const WEIGHT: Range = closed(0.0, 1.0e9);
+const R_WEIGHT: Range = open_closed(0.0, 1.0e9);
+const GAIN: Range = closed(-1.0e9, 1.0e9);
+const SMC_GAIN: Range = closed(-1.0e4, 1.0e4);
+const POSITIVE_SMC_GAIN: Range = open_closed(0.0, 1.0e4);
+const TANH_GAIN: Range = open_closed(0.0, 1.0e6);
+const TOLERANCE: Range = open_closed(0.0, 1.0);
+
+struct Checker {
+    problems: Vec<FieldError>,
+}
+
+impl Checker {
+    fn f(&mut self, field: &str, v: f64, range: Range) -> f64 {
+        if !range.contains(v) {
+            self.problems.push(FieldError {
+                field: field.to_string(),
+                value: format!("{v:?}"),
+                allowed: range.to_string(),
+            });
+        }
+        v
+    }
+
+    fn int(&mut self, field: &str, v: i64, lo: i64, hi: i64) -> i64 {
+        if !(lo..=hi).contains(&v) {
+            self.problems.push(FieldError {
+                field: field.to_string(),
+                value: v.to_string(),
+                allowed: format!("{lo} <= value <= {hi} (whole number)"),
+            });
+        }
+        v.clamp(lo, hi)
+    }
+
+    fn other(&mut self, field: &str, value: String, allowed: &str) {
+        self.problems.push(FieldError {
+            field: field.to_string(),
+            value,
+            allowed: allowed.to_string(),
+        });
+    }
+
+    fn crane(&mut self, at: &str, c: &RawCrane) -> CraneParams {
+        CraneParams {
+            trolley_mass_kg: self.f(&format!("{at}.trolley_mass_kg"), c.trolley_mass_kg, MASS),
+            payload_mass_kg: self.f(&format!("{at}.payload_mass_kg"), c.payload_mass_kg, MASS),
+            rope_length_m: self.f(&format!("{at}.rope_length_m"), c.rope_length_m, LENGTH),
+            gravity_m_per_s2: self.f(&format!("{at}.gravity_m_per_s2"), c.gravity_m_per_s2, GRAVITY),
+        }
+    }
+
+    fn friction(&mut self, at: &str, r: &RawFriction) -> Friction {
+        Friction {
+            coulomb_n: self.f(&format!("{at}.coulomb_n"), r.coulomb_n, COULOMB),
+            coulomb_velocity_m_per_s: self.f(
+                &format!("{at}.coulomb_velocity_m_per_s"),
+                r.coulomb_velocity_m_per_s,
+                COULOMB_VELOCITY,
+            ),
+            quadratic_n_s2_per_m2: self.f(
+                &format!("{at}.quadratic_n_s2_per_m2"),
+                r.quadratic_n_s2_per_m2,
+                QUADRATIC,
+            ),
+        }
+    }
+
+    fn disturbance(&mut self, d: &RawDisturbance) -> Disturbance {
+        const AT: &str = "plant.disturbance";
+        match *d {
+            RawDisturbance::None => Disturbance::None,
+            RawDisturbance::TrolleyPulse {
+                start_s,
+                duration_s,
+                force_n,
+            } => Disturbance::TrolleyPulse {
+                start_s: self.f(&format!("{AT}.start_s"), start_s, TIME),
+                duration_s: self.f(&format!("{AT}.duration_s"), duration_s, DURATION),
+                force_n: self.f(&format!("{AT}.force_n"), force_n, FORCE),
+            },
+            RawDisturbance::PayloadKick {
+                time_s,
+                delta_omega_rad_per_s,
+            } => Disturbance::PayloadKick {
+                time_s: self.f(&format!("{AT}.time_s"), time_s, TIME),
+                delta_omega_rad_per_s: self.f(
+                    &format!("{AT}.delta_omega_rad_per_s"),
+                    delta_omega_rad_per_s,
+                    RATE,
+                ),
+            },
+            RawDisturbance::Sinusoid {
+                start_s,
+                amplitude_n,
+                frequency_hz,
+                phase_rad,
+            } => Disturbance::Sinusoid {
+                start_s: self.f(&format!("{AT}.start_s"), start_s, TIME),
+                amplitude_n: self.f(&format!("{AT}.amplitude_n"), amplitude_n, FORCE),
+                frequency_hz: self.f(&format!("{AT}.frequency_hz"), frequency_hz, FREQUENCY),
+                phase_rad: self.f(&format!("{AT}.phase_rad"), phase_rad, PHASE),
+            },
+        }
+    }
+
+    fn lqr(&mut self, raw: &crate::raw::RawLqr) -> LqrGain {
+        const AT: &str = "control.lqr";
+        match (raw.q_diag, raw.r, raw.gain) {
+            (None, None, Some(k)) => {
+                for (i, &ki) in k.iter().enumerate() {
+                    self.f(&format!("{AT}.gain[{i}]"), ki, GAIN);
+                }
+                LqrGain::Direct { k }
+            }
+            (Some(q), Some(r), None) => {
+                for (i, &qi) in q.iter().enumerate() {
+                    self.f(&format!("{AT}.q_diag[{i}]"), qi, WEIGHT);
+                }
+                LqrGain::Riccati {
+                    q_diag: q,
+                    r: self.f(&format!("{AT}.r"), r, R_WEIGHT),
+                }
+            }
+            _ => {
+                self.other(
+                    AT,
+                    format!(
+                        "{{ q_diag: {}, r: {}, gain: {} }}",
+                        given(raw.q_diag.is_some()),
+                        given(raw.r.is_some()),
+                        given(raw.gain.is_some())
+                    ),
+                    "either both q_diag and r (design K by LQR), or gain alone (use K as given)",
+                );
+                LqrGain::Direct { k: [0.0; 4] }
+            }
+        }
+    }
+}
+
+fn given(b: bool) -> &'static str {
+    if b { "given" } else { "missing" }
+}
+
+pub(crate) fn validate(raw: &RawConfig, source_name: &str) -> Result<Config, ConfigError> {
+    let mut c = Checker { problems: Vec::new() };
+    let p = &raw.plant;
+    let params = c.crane(
+        "plant",
+        &RawCrane {
+            trolley_mass_kg: p.trolley_mass_kg,
+            payload_mass_kg: p.payload_mass_kg,
+            rope_length_m: p.rope_length_m,
+            gravity_m_per_s2: p.gravity_m_per_s2,
+        },
+    );
+    let plant = PlantConfig {
+        params,
+        friction: c.friction("plant.friction", &p.friction),
+        initial: State {
+            x_m: c.f("plant.initial.position_m", p.initial.position_m, POSITION),
+            v_m_per_s: c.f("plant.initial.velocity_m_per_s", p.initial.velocity_m_per_s, VELOCITY),
+            theta_rad: c.f("plant.initial.angle_rad", p.initial.angle_rad, ANGLE),
+            omega_rad_per_s: c.f(
+                "plant.initial.angular_rate_rad_per_s",
+                p.initial.angular_rate_rad_per_s,
+                RATE,
+            ),
+        },
+        disturbance: c.disturbance(&p.disturbance),
+    };
+    let simulation = SimulationConfig {
+        rk4_substeps: c.int("simulation.rk4_substeps", raw.simulation.rk4_substeps, 1, 1000) as u32,
+    };
+    let s = &raw.sensors;
+    let sensors = SensorSpec {
+        ideal: s.ideal,
+        position_counts_per_m: c.f("sensors.position_counts_per_m", s.position_counts_per_m, COUNTS),
+        angle_counts_per_rad: c.f("sensors.angle_counts_per_rad", s.angle_counts_per_rad, COUNTS),
+        position_noise_std_m: c.f("sensors.position_noise_std_m", s.position_noise_std_m, NOISE_M),
+        angle_noise_std_rad: c.f("sensors.angle_noise_std_rad", s.angle_noise_std_rad, NOISE_RAD),
+        noise_seed: c.int("sensors.noise_seed", s.noise_seed, 0, i64::MAX) as u64,
+        velocity_filter_tau_s: c.f("sensors.velocity_filter_tau_s", s.velocity_filter_tau_s, TAU),
+        angular_rate_filter_tau_s: c.f(
+            "sensors.angular_rate_filter_tau_s",
+            s.angular_rate_filter_tau_s,
+            TAU,
+        ),
+    };
+    let k = &raw.control;
+    let kind = ControllerKind::from_name(&k.controller).unwrap_or_else(|| {
+        let names: Vec<_> = ControllerKind::ALL.iter().map(|k| k.name()).collect();
+        c.other(
+            "control.controller",
+            format!("{:?}", k.controller),
+            &format!("one of {}", names.join(", ")),
+        );
+        ControllerKind::Lqr
+    });
+    let model = c.crane("control.model", &k.model);
+    let smc = SmcGains {
+        lambda11: c.f("control.smc.lambda11", k.smc.lambda11, POSITIVE_SMC_GAIN),
+        lambda21: c.f("control.smc.lambda21", k.smc.lambda21, SMC_GAIN),
+        alpha21: c.f("control.smc.alpha21", k.smc.alpha21, SMC_GAIN),
+        ks: c.f("control.smc.ks", k.smc.ks, closed(0.0, 1.0e4)),
+        tanh_gain: c.f("control.smc.tanh_gain", k.smc.tanh_gain, TANH_GAIN),
+    };
+    // The SMC law divides by l - alpha21 cos(theta): it must not vanish.
+    if smc.alpha21.is_finite() && model.rope_length_m.is_finite() && smc.alpha21.abs() >= model.rope_length_m {
+        c.other(
+            "control.smc.alpha21",
+            format!("{:?}", smc.alpha21),
+            &format!(
+                "|alpha21| < control.model.rope_length_m = {} (the law divides by l - alpha21 cos theta)",
+                model.rope_length_m
+            ),
+        );
+    }
+    let control = ControlConfig {
+        kind,
+        period_s: c.f("control.period_s", k.period_s, PERIOD),
+        max_force_n: c.f("control.max_force_n", k.max_force_n, MAX_FORCE),
+        target_m: c.f("control.target_m", k.target_m, POSITION),
+        friction_feedforward: k.friction_feedforward,
+        model,
+        identified_friction: c.friction("control.identified_friction", &k.identified_friction),
+        lqr: c.lqr(&k.lqr),
+        smc,
+    };
+    let metrics = MetricsConfig {
+        spec: MetricsSpec {
+            position_tolerance_m: c.f(
+                "metrics.position_tolerance_m",
+                raw.metrics.position_tolerance_m,
+                TOLERANCE,
+            ),
+        },
+    };
+    if !c.problems.is_empty() {
+        return Err(ConfigError::Invalid {
+            source_name: source_name.to_string(),
+            problems: c.problems,
+        });
+    }
+    Ok(Config {
+        plant,
+        simulation,
+        sensors,
+        control,
+        metrics,
+        source_name: source_name.to_string(),
+        raw: raw.clone(),
+    })
+}

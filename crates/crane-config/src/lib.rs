@@ -1,0 +1,160 @@
+//! The crane-rt configuration.
+//!
+//! A configuration is TOML (schema: [`raw`], documented in `config/sim.toml`). It is
+//! read in two stages, so nothing runs on a value that was not checked:
+//!
+//! 1. **Layering**: the file is laid over the built-in default ([`DEFAULT_TOML`], the
+//!    same text as `config/sim.toml`), so a scenario file only states what differs.
+//!    Tables that choose between alternatives (`[plant.disturbance]`,
+//!    `[control.lqr]`) are taken whole from the file when it has them. Unknown keys are
+//!    refused, with their path.
+//! 2. **Validation** into [`Config`], whose fields are the checked types of the pure
+//!    crates ([`crane_plant::CraneParams`], [`crane_sensing::SensorSpec`], ...). Every
+//!    range check is written as "inside the range", so a NaN fails it; every failure
+//!    names the file, the field, the value and the allowed range, and all failures of a
+//!    file are reported together.
+//!
+//! [`ControlConfig::build`] then designs the configured controller (an LQR gain from
+//! the Riccati equation can fail too, and is reported the same way).
+//!
+//! ```
+//! let cfg = crane_config::Config::default_sim();
+//! assert_eq!(cfg.plant.params.rope_length_m, 0.8);
+//!
+//! let err = crane_config::Config::from_toml_str("[plant]\nrope_length_m = -1.0\n", "scenario.toml")
+//!     .unwrap_err();
+//! assert!(err.to_string().contains("scenario.toml: plant.rope_length_m = -1"));
+//! ```
+
+mod checked;
+mod layer;
+pub mod raw;
+
+pub use checked::{
+    Config, ControlConfig, ControllerKind, MetricsConfig, PlantConfig, SimulationConfig,
+};
+
+use std::fmt;
+use std::path::Path;
+
+/// The built-in default configuration: the simulated rig of `config/sim.toml`.
+pub const DEFAULT_TOML: &str = include_str!("../../../config/sim.toml");
+
+/// Where a configuration came from, for error messages.
+pub const DEFAULT_SOURCE: &str = "<built-in config/sim.toml>";
+
+/// One value outside its allowed range.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FieldError {
+    /// Dotted path of the key, e.g. `plant.rope_length_m`.
+    pub field: String,
+    /// The value as found.
+    pub value: String,
+    /// What is allowed, e.g. `0 < value <= 100`.
+    pub allowed: String,
+}
+
+impl fmt::Display for FieldError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{} = {} is not allowed: {}", self.field, self.value, self.allowed)
+    }
+}
+
+/// Why a configuration was refused.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    /// The file could not be read.
+    #[error("{source_name}: cannot read: {error}")]
+    Read {
+        /// The file.
+        source_name: String,
+        /// The I/O error.
+        error: std::io::Error,
+    },
+    /// The file is not valid TOML.
+    #[error("{source_name}: not valid TOML: {message}")]
+    Syntax {
+        /// The file.
+        source_name: String,
+        /// The parser's message, with line and column.
+        message: String,
+    },
+    /// A key is unknown, missing or of the wrong type.
+    #[error("{source_name}: {field}: {message}")]
+    Schema {
+        /// The file.
+        source_name: String,
+        /// Dotted path of the offending key or table.
+        field: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// Values out of range (all of them, one per line).
+    #[error("{}", format_invalid(source_name, problems))]
+    Invalid {
+        /// The file.
+        source_name: String,
+        /// Every value out of range.
+        problems: Vec<FieldError>,
+    },
+    /// The controller could not be designed from the configuration.
+    #[error("{source_name}: {field}: {message}")]
+    Design {
+        /// The file.
+        source_name: String,
+        /// The table of the controller.
+        field: String,
+        /// Why the design failed.
+        message: String,
+    },
+}
+
+fn format_invalid(source_name: &str, problems: &[FieldError]) -> String {
+    problems
+        .iter()
+        .map(|p| format!("{source_name}: {p}"))
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+impl Config {
+    /// The built-in default (the simulated rig).
+    pub fn default_sim() -> Config {
+        // The default is checked by the test suite; failing here would be a build
+        // defect, not bad input, and no input can reach it.
+        match Config::from_toml_str(DEFAULT_TOML, DEFAULT_SOURCE) {
+            Ok(c) => c,
+            Err(e) => unreachable!("the built-in configuration is invalid: {e}"),
+        }
+    }
+
+    /// Read, layer and validate the file at `path`.
+    pub fn load(path: &Path) -> Result<Config, ConfigError> {
+        let source_name = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|error| ConfigError::Read {
+            source_name: source_name.clone(),
+            error,
+        })?;
+        Config::from_toml_str(&text, &source_name)
+    }
+
+    /// Layer `text` over the default and validate it; `source_name` names it in errors.
+    pub fn from_toml_str(text: &str, source_name: &str) -> Result<Config, ConfigError> {
+        let user: toml::Table = text.parse().map_err(|e: toml::de::Error| ConfigError::Syntax {
+            source_name: source_name.to_string(),
+            message: e.to_string().trim_end().to_string(),
+        })?;
+        Config::from_table(user, source_name)
+    }
+
+    /// Layer an already parsed table over the default and validate it.
+    pub fn from_table(user: toml::Table, source_name: &str) -> Result<Config, ConfigError> {
+        let raw = layer::layered_raw(user, source_name)?;
+        checked::validate(&raw, source_name)
+    }
+
+    /// The effective configuration as TOML (what `cranectl config show` prints).
+    pub fn to_toml(&self) -> String {
+        toml::to_string(&self.raw).unwrap_or_else(|e| format!("# cannot print: {e}\n"))
+    }
+}

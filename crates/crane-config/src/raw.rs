@@ -1,0 +1,159 @@
+//! The TOML schema, field for field as in `config/sim.toml`.
+//!
+//! These types only describe the file; [`crate::Config`] is what the rest of the
+//! system uses, built from them by validation.
+
+use serde::{Deserialize, Serialize};
+
+/// The whole file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct RawConfig {
+    pub plant: RawPlant,
+    pub simulation: RawSimulation,
+    pub sensors: RawSensors,
+    pub control: RawControl,
+    pub metrics: RawMetrics,
+}
+
+/// Rigid-body parameters of a crane (the plant, or the controller's model of it).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct RawCrane {
+    pub trolley_mass_kg: f64,
+    pub payload_mass_kg: f64,
+    pub rope_length_m: f64,
+    pub gravity_m_per_s2: f64,
+}
+
+/// `[plant]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct RawPlant {
+    pub trolley_mass_kg: f64,
+    pub payload_mass_kg: f64,
+    pub rope_length_m: f64,
+    pub gravity_m_per_s2: f64,
+    pub friction: RawFriction,
+    pub initial: RawInitial,
+    pub disturbance: RawDisturbance,
+}
+
+/// Eq. (3) friction parameters.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct RawFriction {
+    pub coulomb_n: f64,
+    pub coulomb_velocity_m_per_s: f64,
+    pub quadratic_n_s2_per_m2: f64,
+}
+
+/// `[plant.initial]`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct RawInitial {
+    pub position_m: f64,
+    pub velocity_m_per_s: f64,
+    pub angle_rad: f64,
+    pub angular_rate_rad_per_s: f64,
+}
+
+/// `[plant.disturbance]`, selected by `kind`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+#[allow(missing_docs)]
+pub enum RawDisturbance {
+    None,
+    TrolleyPulse {
+        start_s: f64,
+        duration_s: f64,
+        force_n: f64,
+    },
+    PayloadKick {
+        time_s: f64,
+        delta_omega_rad_per_s: f64,
+    },
+    Sinusoid {
+        start_s: f64,
+        amplitude_n: f64,
+        frequency_hz: f64,
+        phase_rad: f64,
+    },
+}
+
+/// `[simulation]`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct RawSimulation {
+    pub rk4_substeps: i64,
+}
+
+/// `[sensors]`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct RawSensors {
+    pub ideal: bool,
+    pub position_counts_per_m: f64,
+    pub angle_counts_per_rad: f64,
+    pub position_noise_std_m: f64,
+    pub angle_noise_std_rad: f64,
+    pub noise_seed: i64,
+    pub velocity_filter_tau_s: f64,
+    pub angular_rate_filter_tau_s: f64,
+}
+
+/// `[control]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct RawControl {
+    pub controller: String,
+    pub period_s: f64,
+    pub max_force_n: f64,
+    pub target_m: f64,
+    pub friction_feedforward: bool,
+    pub model: RawCrane,
+    pub identified_friction: RawFriction,
+    pub lqr: RawLqr,
+    pub smc: RawSmc,
+}
+
+/// `[control.lqr]`: either `q_diag` and `r`, or `gain`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct RawLqr {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub q_diag: Option<[f64; 4]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub r: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gain: Option<[f64; 4]>,
+}
+
+/// `[control.smc]`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct RawSmc {
+    pub lambda11: f64,
+    pub lambda21: f64,
+    pub alpha21: f64,
+    pub ks: f64,
+    pub tanh_gain: f64,
+}
+
+/// `[metrics]`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct RawMetrics {
+    pub position_tolerance_m: f64,
+}

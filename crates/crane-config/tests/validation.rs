@@ -1,0 +1,242 @@
+//! Every configuration field's check: NaN, infinity and out-of-range values are refused
+//! with the file, the field, the value and the allowed range.
+
+use crane_config::{Config, ConfigError, ControllerKind, DEFAULT_TOML};
+
+fn default_table() -> toml::Table {
+    DEFAULT_TOML.parse().expect("default parses")
+}
+
+/// Set `path` (dotted, `[i]` for array elements) in `t` to `v`.
+fn set(t: &mut toml::Table, path: &str, v: toml::Value) {
+    let mut parts: Vec<&str> = path.split('.').collect();
+    let last = parts.pop().expect("non-empty path");
+    let mut cur = t;
+    for p in parts {
+        cur = cur
+            .entry(p.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+            .as_table_mut()
+            .expect("table");
+    }
+    if let Some((name, idx)) = last.strip_suffix(']').and_then(|s| s.split_once('[')) {
+        let i: usize = idx.parse().expect("index");
+        cur.get_mut(name).and_then(|a| a.as_array_mut()).expect("array")[i] = v;
+    } else {
+        cur.insert(last.to_string(), v);
+    }
+}
+
+/// Every float leaf of the default configuration, as dotted paths.
+fn float_paths(t: &toml::Table, prefix: &str, out: &mut Vec<String>) {
+    for (k, v) in t {
+        let path = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+        match v {
+            toml::Value::Float(_) => out.push(path),
+            toml::Value::Table(sub) => float_paths(sub, &path, out),
+            toml::Value::Array(a) => {
+                for (i, e) in a.iter().enumerate() {
+                    if e.is_float() {
+                        out.push(format!("{path}[{i}]"));
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+}
+
+fn refused(t: toml::Table) -> String {
+    match Config::from_table(t, "test.toml") {
+        Ok(_) => panic!("accepted"),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn the_default_is_valid_and_is_the_papers_rig() {
+    let c = Config::default_sim();
+    assert_eq!(c.plant.params.trolley_mass_kg, 1.6);
+    assert_eq!(c.plant.params.payload_mass_kg, 1.2);
+    assert_eq!(c.plant.params.rope_length_m, 0.8);
+    assert_eq!(c.plant.params.gravity_m_per_s2, 9.8);
+    assert_eq!(c.plant.friction.coulomb_n, 1.0);
+    assert_eq!(c.plant.friction.quadratic_n_s2_per_m2, -0.5);
+    assert_eq!(c.control.kind, ControllerKind::Lqr);
+    assert_eq!(c.control.period_s, 0.001);
+    assert!(c.control.build(&c.source_name).is_ok());
+}
+
+#[test]
+fn the_embedded_default_is_config_sim_toml() {
+    let on_disk = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../config/sim.toml"))
+        .expect("config/sim.toml");
+    assert_eq!(on_disk, DEFAULT_TOML);
+}
+
+#[test]
+fn nan_and_infinity_are_refused_in_every_float_field() {
+    let mut paths = Vec::new();
+    float_paths(&default_table(), "", &mut paths);
+    assert!(paths.len() >= 30, "found only {} float fields", paths.len());
+    for path in &paths {
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            let mut t = default_table();
+            set(&mut t, path, toml::Value::Float(bad));
+            let msg = refused(t);
+            assert!(
+                msg.contains(&format!("test.toml: {path} = ")) && msg.contains("value"),
+                "{path} = {bad}: message does not name it: {msg}"
+            );
+        }
+    }
+}
+
+#[test]
+fn out_of_range_values_are_refused_with_field_value_and_range() {
+    let cases: &[(&str, f64, &str)] = &[
+        ("plant.trolley_mass_kg", 0.0, "0 < value <= 10000"),
+        ("plant.payload_mass_kg", -1.2, "0 < value"),
+        ("plant.rope_length_m", 800.0, "value <= 100"),
+        ("plant.gravity_m_per_s2", -9.8, "0 < value"),
+        ("plant.friction.coulomb_n", -1.0, "0 <= value"),
+        ("plant.friction.coulomb_velocity_m_per_s", 0.0, "0 < value"),
+        ("plant.friction.quadratic_n_s2_per_m2", 0.5, "value <= 0"),
+        ("plant.initial.position_m", 2000.0, "value <= 1000"),
+        ("plant.initial.velocity_m_per_s", 1000.0, "value <= 100"),
+        ("plant.initial.angle_rad", 2.0, "value < 1.57"),
+        ("plant.initial.angular_rate_rad_per_s", -200.0, "-100 <= value"),
+        ("sensors.position_counts_per_m", 0.0, "0 < value"),
+        ("sensors.angle_counts_per_rad", -5.0, "0 < value"),
+        ("sensors.position_noise_std_m", -1e-3, "0 <= value"),
+        ("sensors.angle_noise_std_rad", 2.0, "value <= 1"),
+        ("sensors.velocity_filter_tau_s", -0.1, "0 <= value"),
+        ("sensors.angular_rate_filter_tau_s", 11.0, "value <= 10"),
+        ("control.period_s", 0.0, "0.00001 <= value"),
+        ("control.max_force_n", 0.0, "0 < value"),
+        ("control.target_m", 1e4, "value <= 1000"),
+        ("control.model.trolley_mass_kg", 0.0, "0 < value"),
+        ("control.model.payload_mass_kg", 0.0, "0 < value"),
+        ("control.model.rope_length_m", 0.0, "0 < value"),
+        ("control.model.gravity_m_per_s2", 0.0, "0 < value"),
+        ("control.identified_friction.coulomb_n", -2.0, "0 <= value"),
+        ("control.identified_friction.coulomb_velocity_m_per_s", -0.01, "0 < value"),
+        ("control.identified_friction.quadratic_n_s2_per_m2", 1.0, "value <= 0"),
+        ("control.lqr.q_diag[2]", -50.0, "0 <= value"),
+        ("control.lqr.r", 0.0, "0 < value"),
+        ("control.smc.lambda11", 0.0, "0 < value"),
+        ("control.smc.lambda21", -2e4, "-10000 <= value"),
+        ("control.smc.ks", -1.0, "0 <= value"),
+        ("control.smc.tanh_gain", 0.0, "0 < value"),
+        ("metrics.position_tolerance_m", 0.0, "0 < value"),
+    ];
+    for &(path, value, range) in cases {
+        let mut t = default_table();
+        set(&mut t, path, toml::Value::Float(value));
+        let msg = refused(t);
+        assert!(
+            msg.contains(&format!("test.toml: {path} = {value:?} is not allowed")),
+            "{path}: {msg}"
+        );
+        assert!(msg.contains(range), "{path}: range {range:?} not in {msg}");
+    }
+}
+
+#[test]
+fn disturbance_fields_are_checked_per_kind() {
+    let cases = [
+        ("[plant.disturbance]\nkind = \"trolley-pulse\"\nstart_s = -1.0\nduration_s = 0.1\nforce_n = 2.0", "plant.disturbance.start_s = -1.0"),
+        ("[plant.disturbance]\nkind = \"trolley-pulse\"\nstart_s = 1.0\nduration_s = 0.0\nforce_n = 2.0", "plant.disturbance.duration_s = 0.0"),
+        ("[plant.disturbance]\nkind = \"trolley-pulse\"\nstart_s = 1.0\nduration_s = 0.1\nforce_n = nan", "plant.disturbance.force_n = NaN"),
+        ("[plant.disturbance]\nkind = \"payload-kick\"\ntime_s = inf\ndelta_omega_rad_per_s = 0.3", "plant.disturbance.time_s = inf"),
+        ("[plant.disturbance]\nkind = \"payload-kick\"\ntime_s = 3.0\ndelta_omega_rad_per_s = 300.0", "plant.disturbance.delta_omega_rad_per_s = 300.0"),
+        ("[plant.disturbance]\nkind = \"sinusoid\"\nstart_s = 0.0\namplitude_n = 1.0\nfrequency_hz = 0.0\nphase_rad = 0.0", "plant.disturbance.frequency_hz = 0.0"),
+        ("[plant.disturbance]\nkind = \"sinusoid\"\nstart_s = 0.0\namplitude_n = 1e9\nfrequency_hz = 1.0\nphase_rad = 0.0", "plant.disturbance.amplitude_n = 1000000000.0"),
+        ("[plant.disturbance]\nkind = \"sinusoid\"\nstart_s = 0.0\namplitude_n = 1.0\nfrequency_hz = 1.0\nphase_rad = nan", "plant.disturbance.phase_rad = NaN"),
+    ];
+    for (text, expected) in cases {
+        let msg = Config::from_toml_str(text, "scenario.toml").unwrap_err().to_string();
+        assert!(msg.contains(&format!("scenario.toml: {expected} is not allowed")), "{msg}");
+    }
+}
+
+#[test]
+fn whole_number_and_choice_fields_are_checked() {
+    let cases = [
+        ("[simulation]\nrk4_substeps = 0", "simulation.rk4_substeps = 0 is not allowed: 1 <= value <= 1000"),
+        ("[sensors]\nnoise_seed = -1", "sensors.noise_seed = -1 is not allowed"),
+        ("[control]\ncontroller = \"pid\"", "control.controller = \"pid\" is not allowed: one of lqr, smc"),
+        ("[control.lqr]\nq_diag = [1.0, 1.0, 1.0, 1.0]\nr = 1.0\ngain = [1.0, 1.0, 1.0, 1.0]", "control.lqr = { q_diag: given, r: given, gain: given }"),
+        ("[control.lqr]\nq_diag = [1.0, 1.0, 1.0, 1.0]", "control.lqr = { q_diag: given, r: missing, gain: missing }"),
+        ("[control.lqr]\ngain = [1.0, nan, 1.0, 1.0]", "control.lqr.gain[1] = NaN"),
+        ("[control.smc]\nalpha21 = 0.8", "control.smc.alpha21 = 0.8 is not allowed: |alpha21| < control.model.rope_length_m = 0.8"),
+    ];
+    for (text, expected) in cases {
+        let msg = Config::from_toml_str(text, "t.toml").unwrap_err().to_string();
+        assert!(msg.contains(&format!("t.toml: {expected}")), "{msg}");
+    }
+}
+
+#[test]
+fn all_problems_are_reported_together() {
+    let text = "[plant]\ntrolley_mass_kg = -1.0\nrope_length_m = nan\n[control]\nmax_force_n = 0.0\n";
+    match Config::from_toml_str(text, "t.toml") {
+        Err(ConfigError::Invalid { problems, .. }) => {
+            let fields: Vec<_> = problems.iter().map(|p| p.field.as_str()).collect();
+            assert_eq!(fields, ["plant.trolley_mass_kg", "plant.rope_length_m", "control.max_force_n"]);
+        }
+        other => panic!("expected Invalid, got {other:?}"),
+    }
+}
+
+#[test]
+fn unknown_keys_and_wrong_types_name_their_path() {
+    let msg = Config::from_toml_str("[plant.friction]\nf1 = 1.0\n", "t.toml").unwrap_err().to_string();
+    assert!(msg.starts_with("t.toml: plant.friction"), "{msg}");
+    assert!(msg.contains("unknown field `f1`"), "{msg}");
+    let msg = Config::from_toml_str("[plant]\nrope_length_m = \"long\"\n", "t.toml").unwrap_err().to_string();
+    assert!(msg.starts_with("t.toml: plant.rope_length_m"), "{msg}");
+    let msg = Config::from_toml_str("[plant.disturbance]\nkind = \"earthquake\"\n", "t.toml").unwrap_err().to_string();
+    assert!(msg.contains("plant.disturbance") && msg.contains("earthquake"), "{msg}");
+}
+
+#[test]
+fn syntax_errors_name_the_file_and_line() {
+    let msg = Config::from_toml_str("[plant]\nrope_length_m = = 1\n", "bad.toml").unwrap_err().to_string();
+    assert!(msg.starts_with("bad.toml: not valid TOML"), "{msg}");
+    assert!(msg.contains("line 2"), "{msg}");
+}
+
+#[test]
+fn a_file_states_only_what_differs_and_choice_tables_are_taken_whole() {
+    let text = "[plant]\npayload_mass_kg = 2.0\n[plant.disturbance]\nkind = \"payload-kick\"\ntime_s = 4.0\ndelta_omega_rad_per_s = 0.3\n[control.lqr]\ngain = [1.0, 2.0, -3.0, -1.0]\n";
+    let c = Config::from_toml_str(text, "t.toml").expect("valid");
+    assert_eq!(c.plant.params.payload_mass_kg, 2.0);
+    assert_eq!(c.plant.params.trolley_mass_kg, 1.6, "unstated keys keep the default");
+    assert_eq!(
+        c.plant.disturbance,
+        crane_plant::Disturbance::PayloadKick { time_s: 4.0, delta_omega_rad_per_s: 0.3 }
+    );
+    assert_eq!(c.control.lqr, crane_control::LqrGain::Direct { k: [1.0, 2.0, -3.0, -1.0] });
+}
+
+#[test]
+fn overrides_are_validated_like_the_file() {
+    let c = Config::default_sim();
+    let mut o = toml::Table::new();
+    set(&mut o, "control.target_m", toml::Value::Float(f64::NAN));
+    let msg = c.with_overrides(o, "--target").unwrap_err().to_string();
+    assert!(msg.starts_with("--target: control.target_m = NaN is not allowed"), "{msg}");
+    let mut o = toml::Table::new();
+    set(&mut o, "control.controller", toml::Value::String("smc".into()));
+    assert_eq!(c.with_overrides(o, "--controller").expect("valid").control.kind, ControllerKind::Smc);
+}
+
+#[test]
+fn show_prints_a_config_that_reads_back_the_same() {
+    let c = Config::default_sim();
+    let again = Config::from_toml_str(&c.to_toml(), "shown").expect("round trip");
+    assert_eq!(again.plant, c.plant);
+    assert_eq!(again.control, c.control);
+    assert_eq!(again.sensors, c.sensors);
+}

@@ -1,0 +1,204 @@
+//! Transport metrics of one crane move, as defined in `docs/metrics.md`.
+//!
+//! [`MetricsAccumulator`] takes one [`MetricSample`] per control period, in time order,
+//! and needs no buffer: the same code scores an offline simulation, a live run and a
+//! recorded run file. [`MetricsAccumulator::finish`] gives the [`Metrics`].
+//!
+//! ```
+//! use crane_metrics::{MetricSample, MetricsAccumulator, MetricsSpec};
+//!
+//! let mut acc = MetricsAccumulator::new(MetricsSpec::PAPER, 0.4, 0.001);
+//! for k in 0..3000 {
+//!     let t = k as f64 * 0.001;
+//!     let x = 0.4 * (1.0 - (-3.0 * t).exp()); // a first-order approach to 0.4 m
+//!     acc.push(&MetricSample { t_s: t, x_m: x, theta_rad: 0.0, force_n: 1.0 });
+//! }
+//! let m = acc.finish();
+//! // |x - x_d| = 0.4 exp(-3 t) falls below 3 mm at t = ln(0.4/0.003)/3 = 1.63 s.
+//! assert!((m.transport_time_s.unwrap() - 1.6303).abs() < 1e-3);
+//! ```
+
+use serde::Serialize;
+
+/// The thresholds that define "arrived".
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MetricsSpec {
+    /// The trolley has arrived once `|x - x_d|` stays within this until the end.
+    pub position_tolerance_m: f64,
+}
+
+impl MetricsSpec {
+    /// The paper's criterion: "the ultimate positioning errors are all within 3 mm".
+    pub const PAPER: MetricsSpec = MetricsSpec {
+        position_tolerance_m: 0.003,
+    };
+}
+
+/// What the metrics need of one control period.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MetricSample {
+    /// Time since the move began.
+    pub t_s: f64,
+    /// Trolley position.
+    pub x_m: f64,
+    /// Rope angle.
+    pub theta_rad: f64,
+    /// Force applied over this period.
+    pub force_n: f64,
+}
+
+/// The metrics of one move. Field names are stable (they are the JSON keys of
+/// `cranectl sim --json`) and carry SI units.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Metrics {
+    /// Time from the start of the move after which `|x - x_d|` stays within the
+    /// tolerance until the end of the record (the paper's "consumed control time");
+    /// `None` if the trolley is outside the tolerance at the end.
+    pub transport_time_s: Option<f64>,
+    /// Largest `|theta|` over the whole record.
+    pub max_swing_rad: f64,
+    /// Largest `|theta|` from the transport time to the end; `None` when not arrived.
+    pub residual_swing_rad: Option<f64>,
+    /// `|x - x_d|` at the last sample.
+    pub final_position_error_m: f64,
+    /// Largest `|u|`.
+    pub peak_force_n: f64,
+    /// `integral of u² dt` (exact for a force held over each period).
+    pub control_effort_n2_s: f64,
+    /// Length of the record: number of samples times the period.
+    pub duration_s: f64,
+    /// Samples scored.
+    pub samples: u64,
+    /// Samples with a non-finite position, angle or force (scored as a violation of
+    /// every threshold; a healthy run has none).
+    pub non_finite_samples: u64,
+}
+
+/// Streaming computation of [`Metrics`]: constant memory, no allocation.
+#[derive(Debug, Clone, Copy)]
+pub struct MetricsAccumulator {
+    spec: MetricsSpec,
+    target_m: f64,
+    period_s: f64,
+    samples: u64,
+    non_finite: u64,
+    /// Start of the current unbroken stretch within tolerance.
+    arrived_at_s: Option<f64>,
+    residual_rad: f64,
+    max_swing_rad: f64,
+    peak_force_n: f64,
+    effort: f64,
+    last_error_m: f64,
+}
+
+impl MetricsAccumulator {
+    /// An accumulator for a move to `target_m` sampled every `period_s`.
+    pub fn new(spec: MetricsSpec, target_m: f64, period_s: f64) -> Self {
+        MetricsAccumulator {
+            spec,
+            target_m,
+            period_s,
+            samples: 0,
+            non_finite: 0,
+            arrived_at_s: None,
+            residual_rad: 0.0,
+            max_swing_rad: 0.0,
+            peak_force_n: 0.0,
+            effort: 0.0,
+            last_error_m: f64::NAN,
+        }
+    }
+
+    /// Score the next sample.
+    #[inline]
+    pub fn push(&mut self, s: &MetricSample) {
+        self.samples += 1;
+        let finite = s.x_m.is_finite() && s.theta_rad.is_finite() && s.force_n.is_finite();
+        if !finite {
+            self.non_finite += 1;
+            self.arrived_at_s = None;
+            self.last_error_m = f64::NAN;
+            return;
+        }
+        let error = (s.x_m - self.target_m).abs();
+        let swing = s.theta_rad.abs();
+        self.last_error_m = error;
+        self.max_swing_rad = self.max_swing_rad.max(swing);
+        self.peak_force_n = self.peak_force_n.max(s.force_n.abs());
+        self.effort += s.force_n * s.force_n * self.period_s;
+        // Written so that a NaN error can never count as "inside".
+        if error <= self.spec.position_tolerance_m {
+            if self.arrived_at_s.is_none() {
+                self.arrived_at_s = Some(s.t_s);
+                self.residual_rad = 0.0;
+            }
+            self.residual_rad = self.residual_rad.max(swing);
+        } else {
+            self.arrived_at_s = None;
+        }
+    }
+
+    /// The metrics of everything pushed so far.
+    pub fn finish(&self) -> Metrics {
+        Metrics {
+            transport_time_s: self.arrived_at_s,
+            max_swing_rad: self.max_swing_rad,
+            residual_swing_rad: self.arrived_at_s.map(|_| self.residual_rad),
+            final_position_error_m: self.last_error_m,
+            peak_force_n: self.peak_force_n,
+            control_effort_n2_s: self.effort,
+            duration_s: self.samples as f64 * self.period_s,
+            samples: self.samples,
+            non_finite_samples: self.non_finite,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn score(xs: &[f64], thetas: &[f64]) -> Metrics {
+        let mut acc = MetricsAccumulator::new(MetricsSpec::PAPER, 1.0, 0.5);
+        for (k, (&x, &th)) in xs.iter().zip(thetas).enumerate() {
+            acc.push(&MetricSample {
+                t_s: k as f64 * 0.5,
+                x_m: x,
+                theta_rad: th,
+                force_n: 2.0,
+            });
+        }
+        acc.finish()
+    }
+
+    #[test]
+    fn transport_time_is_the_start_of_the_last_stretch_in_tolerance() {
+        // In tolerance at t=1.0, out again at 1.5 (overshoot), back in from 2.0 on.
+        let m = score(&[0.0, 0.5, 0.999, 1.01, 1.002, 1.0], &[0.0, 0.1, 0.05, 0.3, -0.02, 0.01]);
+        assert_eq!(m.transport_time_s, Some(2.0));
+        assert_eq!(m.residual_swing_rad, Some(0.02));
+        assert_eq!(m.max_swing_rad, 0.3);
+        assert!((m.final_position_error_m - 0.0).abs() < 1e-12);
+        assert_eq!(m.peak_force_n, 2.0);
+        assert!((m.control_effort_n2_s - 6.0 * 4.0 * 0.5).abs() < 1e-12);
+        assert_eq!(m.duration_s, 3.0);
+    }
+
+    #[test]
+    fn not_arrived_when_the_last_sample_is_outside() {
+        let m = score(&[0.0, 1.0, 1.0, 0.9], &[0.0; 4]);
+        assert_eq!(m.transport_time_s, None);
+        assert_eq!(m.residual_swing_rad, None);
+        assert!((m.final_position_error_m - 0.1).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_nan_sample_is_never_inside() {
+        let m = score(&[1.0, f64::NAN, 1.0], &[0.0; 3]);
+        assert_eq!(m.non_finite_samples, 1);
+        assert_eq!(m.transport_time_s, Some(1.0));
+        let m = score(&[1.0, 1.0, f64::NAN], &[0.0; 3]);
+        assert_eq!(m.transport_time_s, None);
+        assert!(m.final_position_error_m.is_nan());
+    }
+}
