@@ -1,0 +1,51 @@
+//! Benchmarks of the per-tick work and of a whole offline run.
+//!
+//! `cargo bench --bench control_loop`. Targets on the 2-core development VM: a
+//! controller step under 1 µs, a 10 s closed-loop run (10 000 ticks) under 10 ms.
+
+use crane_config::Config;
+use crane_control::Setpoint;
+use crane_plant::State;
+use crane_simulator::{SimulatedCrane, run_closed_loop};
+use criterion::{Criterion, criterion_group, criterion_main};
+use std::hint::black_box;
+
+fn bench(c: &mut Criterion) {
+    let config = Config::default_sim();
+    let plant = config.plant_model();
+    let moving = State {
+        x_m: 0.1,
+        v_m_per_s: 0.2,
+        theta_rad: 0.03,
+        omega_rad_per_s: -0.1,
+    };
+    let setpoint = Setpoint { target_m: 0.4 };
+
+    c.bench_function("plant_step_rk4_10_substeps", |b| {
+        b.iter(|| plant.advance(black_box(moving), black_box(1.0), black_box(2.0)))
+    });
+
+    for (name, kind) in [("lqr_step", "lqr"), ("smc_step", "smc")] {
+        let mut layer = toml::Table::new();
+        let mut control = toml::Table::new();
+        control.insert("controller".into(), kind.into());
+        control.insert("friction_feedforward".into(), true.into());
+        layer.insert("control".into(), toml::Value::Table(control));
+        let cfg = config.with_overrides(layer, "bench").expect("valid");
+        let mut ctl = cfg.control.build("bench").expect("design");
+        c.bench_function(name, |b| b.iter(|| ctl.step(black_box(&moving), black_box(&setpoint))));
+        ctl.reset();
+    }
+
+    let mut ctl = config.control.build("bench").expect("design");
+    c.bench_function("closed_loop_10s_lqr", |b| {
+        b.iter(|| {
+            let mut crane = SimulatedCrane::new(plant, config.plant.initial, &config.sensors);
+            ctl.reset();
+            run_closed_loop(&mut crane, &mut ctl, setpoint, 10_000, config.metrics.spec, |_| {})
+        })
+    });
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

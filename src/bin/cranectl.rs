@@ -1,2 +1,0 @@
-//! cranectl placeholder while the workspace is assembled.
-fn main() {}

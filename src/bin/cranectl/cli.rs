@@ -1,0 +1,100 @@
+//! The command-line interface (clap).
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use std::path::PathBuf;
+
+/// Operate and study the crane-rt gantry-crane controller.
+///
+/// crane-rt moves a trolley to a target position on its rail while damping the swing
+/// of the payload hanging from it. This tool runs the controllers on the built-in
+/// simulated crane and shows what they do. Every command works without a
+/// configuration file: the simulated rig of config/sim.toml is built in.
+#[derive(Debug, Parser)]
+#[command(name = "cranectl", version, propagate_version = true)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Simulate one move in-process, faster than real time, and print its metrics.
+    ///
+    /// The plant (config [plant]) is integrated with RK4 at the control period; the
+    /// controller sees quantised encoder readings and estimated velocities (config
+    /// [sensors]). Metrics are defined in docs/metrics.md.
+    ///
+    /// Example: cranectl sim --controller smc --target 0.4 --duration 10 --csv run.csv
+    Sim(SimArgs),
+    /// Show or check a configuration.
+    Config {
+        #[command(subcommand)]
+        command: ConfigCommand,
+    },
+}
+
+#[derive(Debug, Subcommand)]
+pub enum ConfigCommand {
+    /// Print the effective configuration (the file laid over the built-in default).
+    Show {
+        /// Configuration file (default: the built-in config/sim.toml).
+        #[arg(long, value_name = "FILE")]
+        config: Option<PathBuf>,
+    },
+    /// Check a configuration file, including the controller design; exit code 2 if bad.
+    Check {
+        /// Configuration file to check.
+        #[arg(value_name = "FILE")]
+        config: PathBuf,
+    },
+}
+
+/// The control laws selectable on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ControllerArg {
+    /// Linear-quadratic regulator (paper eq. 44).
+    Lqr,
+    /// Sliding-mode control (paper eq. 45, corrected).
+    Smc,
+}
+
+impl ControllerArg {
+    pub fn config_name(self) -> &'static str {
+        match self {
+            ControllerArg::Lqr => "lqr",
+            ControllerArg::Smc => "smc",
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum OnOff {
+    On,
+    Off,
+}
+
+#[derive(Debug, Args)]
+pub struct SimArgs {
+    /// Configuration file (default: the built-in config/sim.toml).
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// Control law (default: config [control] controller).
+    #[arg(long, value_enum)]
+    pub controller: Option<ControllerArg>,
+    /// Target trolley position in metres (default: config [control] target_m).
+    #[arg(long, value_name = "METRES", allow_negative_numbers = true)]
+    pub target: Option<f64>,
+    /// Simulated time in seconds.
+    #[arg(long, value_name = "SECONDS", default_value_t = 10.0, allow_negative_numbers = true)]
+    pub duration: f64,
+    /// Compensate rail friction with the identified parameters (baselines only;
+    /// default: config [control] friction_feedforward).
+    #[arg(long, value_enum, value_name = "on|off")]
+    pub friction_ff: Option<OnOff>,
+    /// Write the trajectory, one row per tick, to this CSV file.
+    #[arg(long, value_name = "FILE")]
+    pub csv: Option<PathBuf>,
+    /// Print the metrics as one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}

@@ -1,0 +1,77 @@
+//! `cranectl`, the operator's command line for crane-rt.
+//!
+//! Thin: parse the arguments, load and check the configuration, run the command, map
+//! the result to an exit code (0 success, 1 the command failed, 2 bad input: a
+//! configuration value, a command-line argument or a file that cannot be read).
+
+mod cli;
+mod report;
+mod sim;
+
+use clap::Parser;
+use cli::{Cli, Command, ConfigCommand};
+use crane_config::{Config, ConfigError};
+use std::process::ExitCode;
+
+/// Why a command failed, and so which exit code it gets.
+#[derive(Debug)]
+pub enum Failure {
+    /// Bad input from the user (exit code 2).
+    Input(String),
+    /// The command could not do its work (exit code 1).
+    Runtime(String),
+}
+
+impl From<ConfigError> for Failure {
+    fn from(e: ConfigError) -> Self {
+        match e {
+            // Cannot read the named file: still the user's input.
+            ConfigError::Read { .. } => Failure::Input(e.to_string()),
+            _ => Failure::Input(e.to_string()),
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(Failure::Input(msg)) => {
+            eprintln!("error: {msg}");
+            ExitCode::from(2)
+        }
+        Err(Failure::Runtime(msg)) => {
+            eprintln!("error: {msg}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+fn load(path: Option<&std::path::Path>) -> Result<Config, Failure> {
+    Ok(match path {
+        Some(p) => Config::load(p)?,
+        None => Config::default_sim(),
+    })
+}
+
+fn run(cli: Cli) -> Result<(), Failure> {
+    match cli.command {
+        Command::Sim(args) => {
+            let config = load(args.config.as_deref())?;
+            sim::run(&config, &args)
+        }
+        Command::Config { command } => match command {
+            ConfigCommand::Show { config } => {
+                let config = load(config.as_deref())?;
+                print!("# effective configuration, from {}\n{}", config.source_name, config.to_toml());
+                Ok(())
+            }
+            ConfigCommand::Check { config } => {
+                let config = Config::load(&config)?;
+                config.control.build(&config.source_name)?;
+                println!("{}: ok", config.source_name);
+                Ok(())
+            }
+        },
+    }
+}
