@@ -33,7 +33,9 @@ fn bench(c: &mut Criterion) {
         layer.insert("control".into(), toml::Value::Table(control));
         let cfg = config.with_overrides(layer, "bench").expect("valid");
         let mut ctl = cfg.control.build("bench").expect("design");
-        c.bench_function(name, |b| b.iter(|| ctl.step(black_box(&moving), black_box(&setpoint))));
+        c.bench_function(name, |b| {
+            b.iter(|| ctl.step(black_box(&moving), black_box(&setpoint)))
+        });
         ctl.reset();
     }
 
@@ -42,7 +44,14 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             let mut crane = SimulatedCrane::new(plant, config.plant.initial, &config.sensors);
             ctl.reset();
-            run_closed_loop(&mut crane, &mut ctl, setpoint, 10_000, config.metrics.spec, |_| {})
+            run_closed_loop(
+                &mut crane,
+                &mut ctl,
+                setpoint,
+                10_000,
+                config.metrics.spec,
+                |_| {},
+            )
         })
     });
 }

@@ -15,7 +15,11 @@ fn cranectl(args: &[&str]) -> Output {
 
 fn json(args: &[&str]) -> serde_json::Value {
     let out = cranectl(args);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     serde_json::from_slice(&out.stdout).expect("JSON on stdout")
 }
 
@@ -28,11 +32,22 @@ fn scratch(name: &str) -> PathBuf {
 #[test]
 fn sim_moves_the_crane_to_the_target_with_each_baseline() {
     for controller in ["lqr", "smc"] {
-        let m = json(&["sim", "--controller", controller, "--friction-ff", "on", "--target", "0.4", "--json"]);
+        let m = json(&[
+            "sim",
+            "--controller",
+            controller,
+            "--friction-ff",
+            "on",
+            "--target",
+            "0.4",
+            "--json",
+        ]);
         assert_eq!(m["controller"], controller);
         assert_eq!(m["friction_feedforward"], true);
         assert_eq!(m["samples"], 10_000);
-        let t = m["transport_time_s"].as_f64().unwrap_or_else(|| panic!("{controller} did not arrive: {m}"));
+        let t = m["transport_time_s"]
+            .as_f64()
+            .unwrap_or_else(|| panic!("{controller} did not arrive: {m}"));
         assert!(t > 0.5 && t < 10.0, "{controller}: transport time {t}");
         assert!(m["final_position_error_m"].as_f64().expect("error") < 0.003);
         assert!(m["max_swing_rad"].as_f64().expect("swing") < 10f64.to_radians());
@@ -50,12 +65,25 @@ fn sim_is_deterministic() {
 fn sim_writes_the_trajectory_csv() {
     let dir = scratch("csv");
     let path = dir.join("run.csv");
-    let out = cranectl(&["sim", "--duration", "0.5", "--csv", path.to_str().expect("utf8")]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = cranectl(&[
+        "sim",
+        "--duration",
+        "0.5",
+        "--csv",
+        path.to_str().expect("utf8"),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let text = std::fs::read_to_string(&path).expect("csv written");
     let mut lines = text.lines();
     let header = lines.next().expect("header");
-    assert!(header.starts_with("tick,t_s,x_m,v_m_per_s,theta_rad,omega_rad_per_s,"), "{header}");
+    assert!(
+        header.starts_with("tick,t_s,x_m,v_m_per_s,theta_rad,omega_rad_per_s,"),
+        "{header}"
+    );
     assert!(header.contains("force_n"));
     assert_eq!(lines.count(), 500);
     std::fs::remove_dir_all(dir).ok();
@@ -81,7 +109,12 @@ fn bad_input_exits_with_code_2_and_names_the_field() {
         &["config", "check", path.to_str().expect("utf8")],
     ] {
         let out = cranectl(args);
-        assert_eq!(out.status.code(), Some(2), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+        assert_eq!(
+            out.status.code(),
+            Some(2),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
     }
     std::fs::remove_dir_all(dir).ok();
 }
@@ -94,6 +127,10 @@ fn config_show_prints_a_file_that_checks() {
     let path = dir.join("shown.toml");
     std::fs::write(&path, &out.stdout).expect("write");
     let check = cranectl(&["config", "check", path.to_str().expect("utf8")]);
-    assert!(check.status.success(), "{}", String::from_utf8_lossy(&check.stderr));
+    assert!(
+        check.status.success(),
+        "{}",
+        String::from_utf8_lossy(&check.stderr)
+    );
     std::fs::remove_dir_all(dir).ok();
 }

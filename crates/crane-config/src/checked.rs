@@ -152,7 +152,11 @@ impl Config {
 
     /// The configuration with `overrides` (same schema, e.g. from command-line flags)
     /// laid over it and validated again; errors name `source_name`.
-    pub fn with_overrides(&self, overrides: toml::Table, source_name: &str) -> Result<Config, ConfigError> {
+    pub fn with_overrides(
+        &self,
+        overrides: toml::Table,
+        source_name: &str,
+    ) -> Result<Config, ConfigError> {
         let mut base = match toml::Value::try_from(&self.raw) {
             Ok(toml::Value::Table(t)) => t,
             _ => toml::Table::new(),
@@ -182,19 +186,42 @@ struct Range {
 }
 
 const fn closed(lo: f64, hi: f64) -> Range {
-    Range { lo, lo_open: false, hi, hi_open: false }
+    Range {
+        lo,
+        lo_open: false,
+        hi,
+        hi_open: false,
+    }
 }
 const fn open_closed(lo: f64, hi: f64) -> Range {
-    Range { lo, lo_open: true, hi, hi_open: false }
+    Range {
+        lo,
+        lo_open: true,
+        hi,
+        hi_open: false,
+    }
 }
 const fn open(lo: f64, hi: f64) -> Range {
-    Range { lo, lo_open: true, hi, hi_open: true }
+    Range {
+        lo,
+        lo_open: true,
+        hi,
+        hi_open: true,
+    }
 }
 
 impl Range {
     fn contains(&self, v: f64) -> bool {
-        let above = if self.lo_open { v > self.lo } else { v >= self.lo };
-        let below = if self.hi_open { v < self.hi } else { v <= self.hi };
+        let above = if self.lo_open {
+            v > self.lo
+        } else {
+            v >= self.lo
+        };
+        let below = if self.hi_open {
+            v < self.hi
+        } else {
+            v <= self.hi
+        };
         above && below
     }
 }
@@ -278,7 +305,11 @@ impl Checker {
             trolley_mass_kg: self.f(&format!("{at}.trolley_mass_kg"), c.trolley_mass_kg, MASS),
             payload_mass_kg: self.f(&format!("{at}.payload_mass_kg"), c.payload_mass_kg, MASS),
             rope_length_m: self.f(&format!("{at}.rope_length_m"), c.rope_length_m, LENGTH),
-            gravity_m_per_s2: self.f(&format!("{at}.gravity_m_per_s2"), c.gravity_m_per_s2, GRAVITY),
+            gravity_m_per_s2: self.f(
+                &format!("{at}.gravity_m_per_s2"),
+                c.gravity_m_per_s2,
+                GRAVITY,
+            ),
         }
     }
 
@@ -376,7 +407,9 @@ fn given(b: bool) -> &'static str {
 }
 
 pub(crate) fn validate(raw: &RawConfig, source_name: &str) -> Result<Config, ConfigError> {
-    let mut c = Checker { problems: Vec::new() };
+    let mut c = Checker {
+        problems: Vec::new(),
+    };
     let p = &raw.plant;
     let params = c.crane(
         "plant",
@@ -392,7 +425,11 @@ pub(crate) fn validate(raw: &RawConfig, source_name: &str) -> Result<Config, Con
         friction: c.friction("plant.friction", &p.friction),
         initial: State {
             x_m: c.f("plant.initial.position_m", p.initial.position_m, POSITION),
-            v_m_per_s: c.f("plant.initial.velocity_m_per_s", p.initial.velocity_m_per_s, VELOCITY),
+            v_m_per_s: c.f(
+                "plant.initial.velocity_m_per_s",
+                p.initial.velocity_m_per_s,
+                VELOCITY,
+            ),
             theta_rad: c.f("plant.initial.angle_rad", p.initial.angle_rad, ANGLE),
             omega_rad_per_s: c.f(
                 "plant.initial.angular_rate_rad_per_s",
@@ -403,17 +440,42 @@ pub(crate) fn validate(raw: &RawConfig, source_name: &str) -> Result<Config, Con
         disturbance: c.disturbance(&p.disturbance),
     };
     let simulation = SimulationConfig {
-        rk4_substeps: c.int("simulation.rk4_substeps", raw.simulation.rk4_substeps, 1, 1000) as u32,
+        rk4_substeps: c.int(
+            "simulation.rk4_substeps",
+            raw.simulation.rk4_substeps,
+            1,
+            1000,
+        ) as u32,
     };
     let s = &raw.sensors;
     let sensors = SensorSpec {
         ideal: s.ideal,
-        position_counts_per_m: c.f("sensors.position_counts_per_m", s.position_counts_per_m, COUNTS),
-        angle_counts_per_rad: c.f("sensors.angle_counts_per_rad", s.angle_counts_per_rad, COUNTS),
-        position_noise_std_m: c.f("sensors.position_noise_std_m", s.position_noise_std_m, NOISE_M),
-        angle_noise_std_rad: c.f("sensors.angle_noise_std_rad", s.angle_noise_std_rad, NOISE_RAD),
+        position_counts_per_m: c.f(
+            "sensors.position_counts_per_m",
+            s.position_counts_per_m,
+            COUNTS,
+        ),
+        angle_counts_per_rad: c.f(
+            "sensors.angle_counts_per_rad",
+            s.angle_counts_per_rad,
+            COUNTS,
+        ),
+        position_noise_std_m: c.f(
+            "sensors.position_noise_std_m",
+            s.position_noise_std_m,
+            NOISE_M,
+        ),
+        angle_noise_std_rad: c.f(
+            "sensors.angle_noise_std_rad",
+            s.angle_noise_std_rad,
+            NOISE_RAD,
+        ),
         noise_seed: c.int("sensors.noise_seed", s.noise_seed, 0, i64::MAX) as u64,
-        velocity_filter_tau_s: c.f("sensors.velocity_filter_tau_s", s.velocity_filter_tau_s, TAU),
+        velocity_filter_tau_s: c.f(
+            "sensors.velocity_filter_tau_s",
+            s.velocity_filter_tau_s,
+            TAU,
+        ),
         angular_rate_filter_tau_s: c.f(
             "sensors.angular_rate_filter_tau_s",
             s.angular_rate_filter_tau_s,
@@ -439,7 +501,10 @@ pub(crate) fn validate(raw: &RawConfig, source_name: &str) -> Result<Config, Con
         tanh_gain: c.f("control.smc.tanh_gain", k.smc.tanh_gain, TANH_GAIN),
     };
     // The SMC law divides by l - alpha21 cos(theta): it must not vanish.
-    if smc.alpha21.is_finite() && model.rope_length_m.is_finite() && smc.alpha21.abs() >= model.rope_length_m {
+    if smc.alpha21.is_finite()
+        && model.rope_length_m.is_finite()
+        && smc.alpha21.abs() >= model.rope_length_m
+    {
         c.other(
             "control.smc.alpha21",
             format!("{:?}", smc.alpha21),

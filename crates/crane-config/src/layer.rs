@@ -8,16 +8,23 @@ use crate::{ConfigError, DEFAULT_TOML};
 const REPLACED_WHOLE: &[&[&str]] = &[&["plant", "disturbance"], &["control", "lqr"]];
 
 pub(crate) fn layered_raw(user: toml::Table, source_name: &str) -> Result<RawConfig, ConfigError> {
-    let mut base: toml::Table = DEFAULT_TOML.parse().map_err(|e: toml::de::Error| ConfigError::Syntax {
-        source_name: crate::DEFAULT_SOURCE.to_string(),
-        message: e.to_string(),
-    })?;
+    let mut base: toml::Table =
+        DEFAULT_TOML
+            .parse()
+            .map_err(|e: toml::de::Error| ConfigError::Syntax {
+                source_name: crate::DEFAULT_SOURCE.to_string(),
+                message: e.to_string(),
+            })?;
     merge(&mut base, user, &mut Vec::new());
     serde_path_to_error::deserialize(toml::Value::Table(base)).map_err(|e| {
         let field = e.path().to_string();
         ConfigError::Schema {
             source_name: source_name.to_string(),
-            field: if field == "." { "(top level)".to_string() } else { field },
+            field: if field == "." {
+                "(top level)".to_string()
+            } else {
+                field
+            },
             message: e.into_inner().to_string().trim_end().to_string(),
         }
     })

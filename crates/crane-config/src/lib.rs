@@ -56,7 +56,11 @@ pub struct FieldError {
 
 impl fmt::Display for FieldError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{} = {} is not allowed: {}", self.field, self.value, self.allowed)
+        write!(
+            f,
+            "{} = {} is not allowed: {}",
+            self.field, self.value, self.allowed
+        )
     }
 }
 
@@ -140,10 +144,12 @@ impl Config {
 
     /// Layer `text` over the default and validate it; `source_name` names it in errors.
     pub fn from_toml_str(text: &str, source_name: &str) -> Result<Config, ConfigError> {
-        let user: toml::Table = text.parse().map_err(|e: toml::de::Error| ConfigError::Syntax {
-            source_name: source_name.to_string(),
-            message: e.to_string().trim_end().to_string(),
-        })?;
+        let user: toml::Table = text
+            .parse()
+            .map_err(|e: toml::de::Error| ConfigError::Syntax {
+                source_name: source_name.to_string(),
+                message: e.to_string().trim_end().to_string(),
+            })?;
         Config::from_table(user, source_name)
     }
 

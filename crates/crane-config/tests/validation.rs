@@ -21,7 +21,9 @@ fn set(t: &mut toml::Table, path: &str, v: toml::Value) {
     }
     if let Some((name, idx)) = last.strip_suffix(']').and_then(|s| s.split_once('[')) {
         let i: usize = idx.parse().expect("index");
-        cur.get_mut(name).and_then(|a| a.as_array_mut()).expect("array")[i] = v;
+        cur.get_mut(name)
+            .and_then(|a| a.as_array_mut())
+            .expect("array")[i] = v;
     } else {
         cur.insert(last.to_string(), v);
     }
@@ -30,7 +32,11 @@ fn set(t: &mut toml::Table, path: &str, v: toml::Value) {
 /// Every float leaf of the default configuration, as dotted paths.
 fn float_paths(t: &toml::Table, prefix: &str, out: &mut Vec<String>) {
     for (k, v) in t {
-        let path = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+        let path = if prefix.is_empty() {
+            k.clone()
+        } else {
+            format!("{prefix}.{k}")
+        };
         match v {
             toml::Value::Float(_) => out.push(path),
             toml::Value::Table(sub) => float_paths(sub, &path, out),
@@ -69,8 +75,11 @@ fn the_default_is_valid_and_is_the_papers_rig() {
 
 #[test]
 fn the_embedded_default_is_config_sim_toml() {
-    let on_disk = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../config/sim.toml"))
-        .expect("config/sim.toml");
+    let on_disk = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../config/sim.toml"
+    ))
+    .expect("config/sim.toml");
     assert_eq!(on_disk, DEFAULT_TOML);
 }
 
@@ -105,7 +114,11 @@ fn out_of_range_values_are_refused_with_field_value_and_range() {
         ("plant.initial.position_m", 2000.0, "value <= 1000"),
         ("plant.initial.velocity_m_per_s", 1000.0, "value <= 100"),
         ("plant.initial.angle_rad", 2.0, "value < 1.57"),
-        ("plant.initial.angular_rate_rad_per_s", -200.0, "-100 <= value"),
+        (
+            "plant.initial.angular_rate_rad_per_s",
+            -200.0,
+            "-100 <= value",
+        ),
         ("sensors.position_counts_per_m", 0.0, "0 < value"),
         ("sensors.angle_counts_per_rad", -5.0, "0 < value"),
         ("sensors.position_noise_std_m", -1e-3, "0 <= value"),
@@ -120,8 +133,16 @@ fn out_of_range_values_are_refused_with_field_value_and_range() {
         ("control.model.rope_length_m", 0.0, "0 < value"),
         ("control.model.gravity_m_per_s2", 0.0, "0 < value"),
         ("control.identified_friction.coulomb_n", -2.0, "0 <= value"),
-        ("control.identified_friction.coulomb_velocity_m_per_s", -0.01, "0 < value"),
-        ("control.identified_friction.quadratic_n_s2_per_m2", 1.0, "value <= 0"),
+        (
+            "control.identified_friction.coulomb_velocity_m_per_s",
+            -0.01,
+            "0 < value",
+        ),
+        (
+            "control.identified_friction.quadratic_n_s2_per_m2",
+            1.0,
+            "value <= 0",
+        ),
         ("control.lqr.q_diag[2]", -50.0, "0 <= value"),
         ("control.lqr.r", 0.0, "0 < value"),
         ("control.smc.lambda11", 0.0, "0 < value"),
@@ -145,45 +166,105 @@ fn out_of_range_values_are_refused_with_field_value_and_range() {
 #[test]
 fn disturbance_fields_are_checked_per_kind() {
     let cases = [
-        ("[plant.disturbance]\nkind = \"trolley-pulse\"\nstart_s = -1.0\nduration_s = 0.1\nforce_n = 2.0", "plant.disturbance.start_s = -1.0"),
-        ("[plant.disturbance]\nkind = \"trolley-pulse\"\nstart_s = 1.0\nduration_s = 0.0\nforce_n = 2.0", "plant.disturbance.duration_s = 0.0"),
-        ("[plant.disturbance]\nkind = \"trolley-pulse\"\nstart_s = 1.0\nduration_s = 0.1\nforce_n = nan", "plant.disturbance.force_n = NaN"),
-        ("[plant.disturbance]\nkind = \"payload-kick\"\ntime_s = inf\ndelta_omega_rad_per_s = 0.3", "plant.disturbance.time_s = inf"),
-        ("[plant.disturbance]\nkind = \"payload-kick\"\ntime_s = 3.0\ndelta_omega_rad_per_s = 300.0", "plant.disturbance.delta_omega_rad_per_s = 300.0"),
-        ("[plant.disturbance]\nkind = \"sinusoid\"\nstart_s = 0.0\namplitude_n = 1.0\nfrequency_hz = 0.0\nphase_rad = 0.0", "plant.disturbance.frequency_hz = 0.0"),
-        ("[plant.disturbance]\nkind = \"sinusoid\"\nstart_s = 0.0\namplitude_n = 1e9\nfrequency_hz = 1.0\nphase_rad = 0.0", "plant.disturbance.amplitude_n = 1000000000.0"),
-        ("[plant.disturbance]\nkind = \"sinusoid\"\nstart_s = 0.0\namplitude_n = 1.0\nfrequency_hz = 1.0\nphase_rad = nan", "plant.disturbance.phase_rad = NaN"),
+        (
+            "[plant.disturbance]\nkind = \"trolley-pulse\"\nstart_s = -1.0\nduration_s = 0.1\nforce_n = 2.0",
+            "plant.disturbance.start_s = -1.0",
+        ),
+        (
+            "[plant.disturbance]\nkind = \"trolley-pulse\"\nstart_s = 1.0\nduration_s = 0.0\nforce_n = 2.0",
+            "plant.disturbance.duration_s = 0.0",
+        ),
+        (
+            "[plant.disturbance]\nkind = \"trolley-pulse\"\nstart_s = 1.0\nduration_s = 0.1\nforce_n = nan",
+            "plant.disturbance.force_n = NaN",
+        ),
+        (
+            "[plant.disturbance]\nkind = \"payload-kick\"\ntime_s = inf\ndelta_omega_rad_per_s = 0.3",
+            "plant.disturbance.time_s = inf",
+        ),
+        (
+            "[plant.disturbance]\nkind = \"payload-kick\"\ntime_s = 3.0\ndelta_omega_rad_per_s = 300.0",
+            "plant.disturbance.delta_omega_rad_per_s = 300.0",
+        ),
+        (
+            "[plant.disturbance]\nkind = \"sinusoid\"\nstart_s = 0.0\namplitude_n = 1.0\nfrequency_hz = 0.0\nphase_rad = 0.0",
+            "plant.disturbance.frequency_hz = 0.0",
+        ),
+        (
+            "[plant.disturbance]\nkind = \"sinusoid\"\nstart_s = 0.0\namplitude_n = 1e9\nfrequency_hz = 1.0\nphase_rad = 0.0",
+            "plant.disturbance.amplitude_n = 1000000000.0",
+        ),
+        (
+            "[plant.disturbance]\nkind = \"sinusoid\"\nstart_s = 0.0\namplitude_n = 1.0\nfrequency_hz = 1.0\nphase_rad = nan",
+            "plant.disturbance.phase_rad = NaN",
+        ),
     ];
     for (text, expected) in cases {
-        let msg = Config::from_toml_str(text, "scenario.toml").unwrap_err().to_string();
-        assert!(msg.contains(&format!("scenario.toml: {expected} is not allowed")), "{msg}");
+        let msg = Config::from_toml_str(text, "scenario.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            msg.contains(&format!("scenario.toml: {expected} is not allowed")),
+            "{msg}"
+        );
     }
 }
 
 #[test]
 fn whole_number_and_choice_fields_are_checked() {
     let cases = [
-        ("[simulation]\nrk4_substeps = 0", "simulation.rk4_substeps = 0 is not allowed: 1 <= value <= 1000"),
-        ("[sensors]\nnoise_seed = -1", "sensors.noise_seed = -1 is not allowed"),
-        ("[control]\ncontroller = \"pid\"", "control.controller = \"pid\" is not allowed: one of lqr, smc"),
-        ("[control.lqr]\nq_diag = [1.0, 1.0, 1.0, 1.0]\nr = 1.0\ngain = [1.0, 1.0, 1.0, 1.0]", "control.lqr = { q_diag: given, r: given, gain: given }"),
-        ("[control.lqr]\nq_diag = [1.0, 1.0, 1.0, 1.0]", "control.lqr = { q_diag: given, r: missing, gain: missing }"),
-        ("[control.lqr]\ngain = [1.0, nan, 1.0, 1.0]", "control.lqr.gain[1] = NaN"),
-        ("[control.smc]\nalpha21 = 0.8", "control.smc.alpha21 = 0.8 is not allowed: |alpha21| < control.model.rope_length_m = 0.8"),
+        (
+            "[simulation]\nrk4_substeps = 0",
+            "simulation.rk4_substeps = 0 is not allowed: 1 <= value <= 1000",
+        ),
+        (
+            "[sensors]\nnoise_seed = -1",
+            "sensors.noise_seed = -1 is not allowed",
+        ),
+        (
+            "[control]\ncontroller = \"pid\"",
+            "control.controller = \"pid\" is not allowed: one of lqr, smc",
+        ),
+        (
+            "[control.lqr]\nq_diag = [1.0, 1.0, 1.0, 1.0]\nr = 1.0\ngain = [1.0, 1.0, 1.0, 1.0]",
+            "control.lqr = { q_diag: given, r: given, gain: given }",
+        ),
+        (
+            "[control.lqr]\nq_diag = [1.0, 1.0, 1.0, 1.0]",
+            "control.lqr = { q_diag: given, r: missing, gain: missing }",
+        ),
+        (
+            "[control.lqr]\ngain = [1.0, nan, 1.0, 1.0]",
+            "control.lqr.gain[1] = NaN",
+        ),
+        (
+            "[control.smc]\nalpha21 = 0.8",
+            "control.smc.alpha21 = 0.8 is not allowed: |alpha21| < control.model.rope_length_m = 0.8",
+        ),
     ];
     for (text, expected) in cases {
-        let msg = Config::from_toml_str(text, "t.toml").unwrap_err().to_string();
+        let msg = Config::from_toml_str(text, "t.toml")
+            .unwrap_err()
+            .to_string();
         assert!(msg.contains(&format!("t.toml: {expected}")), "{msg}");
     }
 }
 
 #[test]
 fn all_problems_are_reported_together() {
-    let text = "[plant]\ntrolley_mass_kg = -1.0\nrope_length_m = nan\n[control]\nmax_force_n = 0.0\n";
+    let text =
+        "[plant]\ntrolley_mass_kg = -1.0\nrope_length_m = nan\n[control]\nmax_force_n = 0.0\n";
     match Config::from_toml_str(text, "t.toml") {
         Err(ConfigError::Invalid { problems, .. }) => {
             let fields: Vec<_> = problems.iter().map(|p| p.field.as_str()).collect();
-            assert_eq!(fields, ["plant.trolley_mass_kg", "plant.rope_length_m", "control.max_force_n"]);
+            assert_eq!(
+                fields,
+                [
+                    "plant.trolley_mass_kg",
+                    "plant.rope_length_m",
+                    "control.max_force_n"
+                ]
+            );
         }
         other => panic!("expected Invalid, got {other:?}"),
     }
@@ -191,18 +272,29 @@ fn all_problems_are_reported_together() {
 
 #[test]
 fn unknown_keys_and_wrong_types_name_their_path() {
-    let msg = Config::from_toml_str("[plant.friction]\nf1 = 1.0\n", "t.toml").unwrap_err().to_string();
+    let msg = Config::from_toml_str("[plant.friction]\nf1 = 1.0\n", "t.toml")
+        .unwrap_err()
+        .to_string();
     assert!(msg.starts_with("t.toml: plant.friction"), "{msg}");
     assert!(msg.contains("unknown field `f1`"), "{msg}");
-    let msg = Config::from_toml_str("[plant]\nrope_length_m = \"long\"\n", "t.toml").unwrap_err().to_string();
+    let msg = Config::from_toml_str("[plant]\nrope_length_m = \"long\"\n", "t.toml")
+        .unwrap_err()
+        .to_string();
     assert!(msg.starts_with("t.toml: plant.rope_length_m"), "{msg}");
-    let msg = Config::from_toml_str("[plant.disturbance]\nkind = \"earthquake\"\n", "t.toml").unwrap_err().to_string();
-    assert!(msg.contains("plant.disturbance") && msg.contains("earthquake"), "{msg}");
+    let msg = Config::from_toml_str("[plant.disturbance]\nkind = \"earthquake\"\n", "t.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains("plant.disturbance") && msg.contains("earthquake"),
+        "{msg}"
+    );
 }
 
 #[test]
 fn syntax_errors_name_the_file_and_line() {
-    let msg = Config::from_toml_str("[plant]\nrope_length_m = = 1\n", "bad.toml").unwrap_err().to_string();
+    let msg = Config::from_toml_str("[plant]\nrope_length_m = = 1\n", "bad.toml")
+        .unwrap_err()
+        .to_string();
     assert!(msg.starts_with("bad.toml: not valid TOML"), "{msg}");
     assert!(msg.contains("line 2"), "{msg}");
 }
@@ -212,12 +304,23 @@ fn a_file_states_only_what_differs_and_choice_tables_are_taken_whole() {
     let text = "[plant]\npayload_mass_kg = 2.0\n[plant.disturbance]\nkind = \"payload-kick\"\ntime_s = 4.0\ndelta_omega_rad_per_s = 0.3\n[control.lqr]\ngain = [1.0, 2.0, -3.0, -1.0]\n";
     let c = Config::from_toml_str(text, "t.toml").expect("valid");
     assert_eq!(c.plant.params.payload_mass_kg, 2.0);
-    assert_eq!(c.plant.params.trolley_mass_kg, 1.6, "unstated keys keep the default");
+    assert_eq!(
+        c.plant.params.trolley_mass_kg, 1.6,
+        "unstated keys keep the default"
+    );
     assert_eq!(
         c.plant.disturbance,
-        crane_plant::Disturbance::PayloadKick { time_s: 4.0, delta_omega_rad_per_s: 0.3 }
+        crane_plant::Disturbance::PayloadKick {
+            time_s: 4.0,
+            delta_omega_rad_per_s: 0.3
+        }
     );
-    assert_eq!(c.control.lqr, crane_control::LqrGain::Direct { k: [1.0, 2.0, -3.0, -1.0] });
+    assert_eq!(
+        c.control.lqr,
+        crane_control::LqrGain::Direct {
+            k: [1.0, 2.0, -3.0, -1.0]
+        }
+    );
 }
 
 #[test]
@@ -226,10 +329,23 @@ fn overrides_are_validated_like_the_file() {
     let mut o = toml::Table::new();
     set(&mut o, "control.target_m", toml::Value::Float(f64::NAN));
     let msg = c.with_overrides(o, "--target").unwrap_err().to_string();
-    assert!(msg.starts_with("--target: control.target_m = NaN is not allowed"), "{msg}");
+    assert!(
+        msg.starts_with("--target: control.target_m = NaN is not allowed"),
+        "{msg}"
+    );
     let mut o = toml::Table::new();
-    set(&mut o, "control.controller", toml::Value::String("smc".into()));
-    assert_eq!(c.with_overrides(o, "--controller").expect("valid").control.kind, ControllerKind::Smc);
+    set(
+        &mut o,
+        "control.controller",
+        toml::Value::String("smc".into()),
+    );
+    assert_eq!(
+        c.with_overrides(o, "--controller")
+            .expect("valid")
+            .control
+            .kind,
+        ControllerKind::Smc
+    );
 }
 
 #[test]

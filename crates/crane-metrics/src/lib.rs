@@ -174,7 +174,10 @@ mod tests {
     #[test]
     fn transport_time_is_the_start_of_the_last_stretch_in_tolerance() {
         // In tolerance at t=1.0, out again at 1.5 (overshoot), back in from 2.0 on.
-        let m = score(&[0.0, 0.5, 0.999, 1.01, 1.002, 1.0], &[0.0, 0.1, 0.05, 0.3, -0.02, 0.01]);
+        let m = score(
+            &[0.0, 0.5, 0.999, 1.01, 1.002, 1.0],
+            &[0.0, 0.1, 0.05, 0.3, -0.02, 0.01],
+        );
         assert_eq!(m.transport_time_s, Some(2.0));
         assert_eq!(m.residual_swing_rad, Some(0.02));
         assert_eq!(m.max_swing_rad, 0.3);

@@ -92,8 +92,8 @@ impl Disturbance {
         };
         let (sin, cos) = state.theta_rad.sin_cos();
         let d = p.d(state.theta_rad);
-        let impulse_n_s =
-            delta_omega_rad_per_s * p.payload_mass_kg * p.rope_length_m * d / (p.trolley_mass_kg * cos);
+        let impulse_n_s = delta_omega_rad_per_s * p.payload_mass_kg * p.rope_length_m * d
+            / (p.trolley_mass_kg * cos);
         State {
             v_m_per_s: state.v_m_per_s + impulse_n_s * sin * sin / d,
             omega_rad_per_s: state.omega_rad_per_s + delta_omega_rad_per_s,

@@ -76,7 +76,12 @@ impl State {
 
     /// The state as `[x, x-dot, theta, theta-dot]`.
     pub fn to_array(&self) -> [f64; 4] {
-        [self.x_m, self.v_m_per_s, self.theta_rad, self.omega_rad_per_s]
+        [
+            self.x_m,
+            self.v_m_per_s,
+            self.theta_rad,
+            self.omega_rad_per_s,
+        ]
     }
 
     /// The inverse of [`State::to_array`].

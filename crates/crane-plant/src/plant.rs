@@ -56,7 +56,12 @@ impl Plant {
     pub fn derivative(&self, s: &State, t_s: f64, u_n: f64) -> [f64; 4] {
         let force = u_n + self.friction.force_n(s.v_m_per_s) + self.disturbance.force_n(t_s);
         let a = accelerations(&self.params, s, force);
-        [s.v_m_per_s, a.x_m_per_s2, s.omega_rad_per_s, a.theta_rad_per_s2]
+        [
+            s.v_m_per_s,
+            a.x_m_per_s2,
+            s.omega_rad_per_s,
+            a.theta_rad_per_s2,
+        ]
     }
 
     /// The state one period after `state`, which is the state at time `t_s`, with the

@@ -16,7 +16,13 @@ const RIG_FRICTION: Friction = Friction {
     quadratic_n_s2_per_m2: -0.5,
 };
 
-fn run(plant: &Plant, mut s: State, seconds: f64, u: f64, mut each: impl FnMut(f64, &State)) -> State {
+fn run(
+    plant: &Plant,
+    mut s: State,
+    seconds: f64,
+    u: f64,
+    mut each: impl FnMut(f64, &State),
+) -> State {
     let n = (seconds / plant.period_s()).round() as usize;
     for k in 0..n {
         let t = k as f64 * plant.period_s();
@@ -142,7 +148,9 @@ fn kick_is_applied_once_in_the_period_that_contains_it() {
     };
     let plant = Plant::new(P, Friction::NONE, kick, T, 1);
     let mut omegas = Vec::new();
-    run(&plant, State::REST, 0.02, 0.0, |_, s| omegas.push(s.omega_rad_per_s));
+    run(&plant, State::REST, 0.02, 0.0, |_, s| {
+        omegas.push(s.omega_rad_per_s)
+    });
     assert_eq!(omegas[9], 0.0, "before the kick");
     assert!(omegas[10] > 0.9 && omegas[10] < 1.0, "kicked in period 10");
     assert!(omegas[11] < omegas[10], "and only once");
@@ -165,7 +173,10 @@ fn transformed_rates(plant: &Plant, s: State, t: f64, u: f64, target: f64) -> [f
 
 fn close(a: f64, b: f64, what: &str) {
     let tol = 1e-6 * (1.0 + b.abs());
-    assert!((a - b).abs() < tol, "{what}: finite difference {a}, eq. (14) {b}");
+    assert!(
+        (a - b).abs() < tol,
+        "{what}: finite difference {a}, eq. (14) {b}"
+    );
 }
 
 proptest! {

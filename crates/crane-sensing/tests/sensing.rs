@@ -29,7 +29,10 @@ fn estimator_step_response_is_first_order_with_tau() {
         v = est.update(k as f64 * T);
     }
     let expected = 1.0 - (-1.0_f64).exp();
-    assert!((v - expected).abs() < 1e-12, "after tau: {v}, expected {expected}");
+    assert!(
+        (v - expected).abs() < 1e-12,
+        "after tau: {v}, expected {expected}"
+    );
 }
 
 #[test]
@@ -64,7 +67,10 @@ fn estimated_velocity_of_a_sine_is_close_and_lags_by_about_tau() {
     let q = 1.0 / spec.angle_counts_per_rad;
     let one_count = q / T * (1.0 - (-T / tau).exp());
     let rms = (sum_sq / n).sqrt();
-    assert!(worst < one_count, "worst deviation {worst} rad/s, one filtered count {one_count}");
+    assert!(
+        worst < one_count,
+        "worst deviation {worst} rad/s, one filtered count {one_count}"
+    );
     assert!(rms < 0.5 * one_count, "rms deviation {rms} rad/s");
 }
 
@@ -100,8 +106,17 @@ fn noise_is_reproducible_from_the_seed() {
     };
     let a = run(&spec);
     assert_eq!(a, run(&spec));
-    assert_ne!(a, run(&SensorSpec { noise_seed: 43, ..spec }));
-    assert!(a.iter().any(|&c| c != 0), "noise of 10 counts std must show");
+    assert_ne!(
+        a,
+        run(&SensorSpec {
+            noise_seed: 43,
+            ..spec
+        })
+    );
+    assert!(
+        a.iter().any(|&c| c != 0),
+        "noise of 10 counts std must show"
+    );
 }
 
 proptest! {

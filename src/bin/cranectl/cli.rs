@@ -85,7 +85,12 @@ pub struct SimArgs {
     #[arg(long, value_name = "METRES", allow_negative_numbers = true)]
     pub target: Option<f64>,
     /// Simulated time in seconds.
-    #[arg(long, value_name = "SECONDS", default_value_t = 10.0, allow_negative_numbers = true)]
+    #[arg(
+        long,
+        value_name = "SECONDS",
+        default_value_t = 10.0,
+        allow_negative_numbers = true
+    )]
     pub duration: f64,
     /// Compensate rail friction with the identified parameters (baselines only;
     /// default: config [control] friction_feedforward).

@@ -63,7 +63,11 @@ fn run(cli: Cli) -> Result<(), Failure> {
         Command::Config { command } => match command {
             ConfigCommand::Show { config } => {
                 let config = load(config.as_deref())?;
-                print!("# effective configuration, from {}\n{}", config.source_name, config.to_toml());
+                print!(
+                    "# effective configuration, from {}\n{}",
+                    config.source_name,
+                    config.to_toml()
+                );
                 Ok(())
             }
             ConfigCommand::Check { config } => {

@@ -36,11 +36,23 @@ pub fn table(s: &RunSummary, config: &Config) -> String {
             format!("transport time (|x - x_d| <= {tol_mm} mm after)"),
             opt(m.transport_time_s, 1.0, 2, "s"),
         ),
-        ("max swing".into(), format!("{:.2} deg", m.max_swing_rad * deg)),
-        ("residual swing (after transport)".into(), opt(m.residual_swing_rad, deg, 2, "deg")),
-        ("final position error".into(), format!("{:.1} mm", m.final_position_error_m * 1e3)),
+        (
+            "max swing".into(),
+            format!("{:.2} deg", m.max_swing_rad * deg),
+        ),
+        (
+            "residual swing (after transport)".into(),
+            opt(m.residual_swing_rad, deg, 2, "deg"),
+        ),
+        (
+            "final position error".into(),
+            format!("{:.1} mm", m.final_position_error_m * 1e3),
+        ),
         ("peak |u|".into(), format!("{:.2} N", m.peak_force_n)),
-        ("control effort (integral of u^2 dt)".into(), format!("{:.2} N^2 s", m.control_effort_n2_s)),
+        (
+            "control effort (integral of u^2 dt)".into(),
+            format!("{:.2} N^2 s", m.control_effort_n2_s),
+        ),
     ];
     let mut out = format!(
         "controller {} (friction feed-forward {}), target {:.3} m, {:.1} s simulated\n",
@@ -63,7 +75,10 @@ pub fn table(s: &RunSummary, config: &Config) -> String {
         out.push_str(&format!("  {k:width$}  {v}\n"));
     }
     if m.non_finite_samples > 0 {
-        out.push_str(&format!("  warning: {} non-finite samples\n", m.non_finite_samples));
+        out.push_str(&format!(
+            "  warning: {} non-finite samples\n",
+            m.non_finite_samples
+        ));
     }
     out
 }

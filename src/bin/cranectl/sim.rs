@@ -33,7 +33,10 @@ fn overrides(args: &SimArgs) -> Vec<(&'static str, toml::Table)> {
         out.push(("--target", layer("target_m", t.into())));
     }
     if let Some(ff) = args.friction_ff {
-        out.push(("--friction-ff", layer("friction_feedforward", (ff == OnOff::On).into())));
+        out.push((
+            "--friction-ff",
+            layer("friction_feedforward", (ff == OnOff::On).into()),
+        ));
     }
     out
 }
@@ -50,7 +53,8 @@ pub fn run(config: &Config, args: &SimArgs) -> Result<(), Failure> {
         config = config.with_overrides(layer, flag)?;
     }
     let mut controller = config.control.build(&config.source_name)?;
-    let mut crane = SimulatedCrane::new(config.plant_model(), config.plant.initial, &config.sensors);
+    let mut crane =
+        SimulatedCrane::new(config.plant_model(), config.plant.initial, &config.sensors);
     let ticks = (args.duration / config.control.period_s).round() as u64;
     let setpoint = Setpoint {
         target_m: config.control.target_m,
@@ -86,7 +90,10 @@ pub fn run(config: &Config, args: &SimArgs) -> Result<(), Failure> {
         p.finish_and_clear();
     }
     if let (Some(path), Some(e)) = (&args.csv, csv_error) {
-        return Err(Failure::Runtime(format!("{}: cannot write: {e}", path.display())));
+        return Err(Failure::Runtime(format!(
+            "{}: cannot write: {e}",
+            path.display()
+        )));
     }
     if let (Some(path), Some(mut w)) = (&args.csv, csv) {
         w.flush()
