@@ -12,7 +12,15 @@ use std::hint::black_box;
 
 fn bench(c: &mut Criterion) {
     let config = Config::default_sim();
-    let plant = config.plant_model();
+    let defaults = config.plant_model();
+    // The plant step as the issue states it: RK4 with 10 sub-steps per 1 ms period.
+    let plant = crane_plant::Plant::new(
+        defaults.params,
+        defaults.friction,
+        defaults.disturbance,
+        defaults.period_s(),
+        10,
+    );
     let moving = State {
         x_m: 0.1,
         v_m_per_s: 0.2,
@@ -39,10 +47,12 @@ fn bench(c: &mut Criterion) {
         ctl.reset();
     }
 
+    // The whole offline run as `cranectl sim` does it: the default configuration
+    // (RK4 sub-steps from config/sim.toml), sensors, LQR, metrics.
     let mut ctl = config.control.build("bench").expect("design");
-    c.bench_function("closed_loop_10s_lqr", |b| {
+    c.bench_function("closed_loop_10s_lqr_default_config", |b| {
         b.iter(|| {
-            let mut crane = SimulatedCrane::new(plant, config.plant.initial, &config.sensors);
+            let mut crane = SimulatedCrane::new(defaults, config.plant.initial, &config.sensors);
             ctl.reset();
             run_closed_loop(
                 &mut crane,

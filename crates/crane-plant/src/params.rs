@@ -81,7 +81,37 @@ impl Friction {
     /// `force_n(v) * v <= 0`.
     #[inline]
     pub fn force_n(&self, v_m_per_s: f64) -> f64 {
-        -self.coulomb_n * (v_m_per_s / self.coulomb_velocity_m_per_s).tanh()
+        -self.coulomb_n * tanh(v_m_per_s / self.coulomb_velocity_m_per_s)
             + self.quadratic_n_s2_per_m2 * v_m_per_s.abs() * v_m_per_s
+    }
+}
+
+/// `tanh(x)` as `sign(x) (1 - 2 / (exp(2|x|) + 1))`.
+///
+/// The friction is evaluated at every RK4 stage, and glibc's `tanh` (through `expm1`)
+/// was half the cost of a whole simulated tick. This form costs one `exp`. Its absolute
+/// error is below 1e-15 everywhere (the relative error grows near 0, where the friction
+/// force itself vanishes), it is exactly odd, never exceeds 1 in magnitude, and never
+/// has the wrong sign, so the friction still never pushes (tested in
+/// `tests/physics.rs`).
+#[inline]
+pub(crate) fn tanh(x: f64) -> f64 {
+    let t = 1.0 - 2.0 / ((2.0 * x.abs()).exp() + 1.0);
+    t.copysign(x)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn fast_tanh_matches_the_library_tanh() {
+        let mut x = -40.0;
+        while x <= 40.0 {
+            let (ours, std) = (super::tanh(x), x.tanh());
+            assert!((ours - std).abs() < 1e-15, "tanh({x}): {ours} vs {std}");
+            assert!(ours * x >= 0.0 && ours.abs() <= 1.0);
+            x += 0.000_37;
+        }
+        assert_eq!(super::tanh(f64::INFINITY), 1.0);
+        assert_eq!(super::tanh(-1e300), -1.0);
     }
 }
