@@ -26,6 +26,7 @@
 //! ```
 
 pub mod care;
+mod design_check;
 mod friction;
 mod limit;
 mod lqr;

@@ -24,7 +24,7 @@
 //! is pushed away from zero and the trolley runs off). `docs/control-law.md` has the
 //! details; `tests/baselines.rs` checks both.
 
-use crate::lqr::{Invalid, check, check_feedforward, check_model, check_period};
+use crate::design_check::{Invalid, check, check_feedforward, check_model, check_period};
 use crate::{Controller, Diagnostics, FrictionFeedForward, Output, Setpoint};
 use crane_plant::{CraneParams, State};
 
