@@ -134,3 +134,22 @@ fn config_show_prints_a_file_that_checks() {
     );
     std::fs::remove_dir_all(dir).ok();
 }
+
+#[test]
+fn every_shipped_config_checks() {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("config");
+    let mut files = vec![dir.join("sim.toml")];
+    for entry in std::fs::read_dir(dir.join("scenarios")).expect("config/scenarios") {
+        files.push(entry.expect("entry").path());
+    }
+    assert!(files.len() >= 4);
+    for f in files {
+        let out = cranectl(&["config", "check", f.to_str().expect("utf8")]);
+        assert!(
+            out.status.success(),
+            "{}: {}",
+            f.display(),
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+}
