@@ -20,9 +20,9 @@ pub struct Cli {
 pub enum Command {
     /// Simulate one move in-process, faster than real time, and print its metrics.
     ///
-    /// The plant (config [plant]) is integrated with RK4 at the control period; the
-    /// controller sees quantised encoder readings and estimated velocities (config
-    /// [sensors]). Metrics are defined in docs/metrics.md.
+    /// The plant (config table plant) is integrated with RK4 at the control period; the
+    /// controller sees quantised encoder readings and estimated velocities (config table
+    /// sensors). Metrics are defined in docs/metrics.md.
     ///
     /// Example: cranectl sim --controller smc --target 0.4 --duration 10 --csv run.csv
     Sim(SimArgs),
@@ -78,10 +78,10 @@ pub struct SimArgs {
     /// Configuration file (default: the built-in config/sim.toml).
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
-    /// Control law (default: config [control] controller).
+    /// Control law (default: control.controller in the config).
     #[arg(long, value_enum)]
     pub controller: Option<ControllerArg>,
-    /// Target trolley position in metres (default: config [control] target_m).
+    /// Target trolley position in metres (default: control.target_m in the config).
     #[arg(long, value_name = "METRES", allow_negative_numbers = true)]
     pub target: Option<f64>,
     /// Simulated time in seconds.
@@ -93,7 +93,7 @@ pub struct SimArgs {
     )]
     pub duration: f64,
     /// Compensate rail friction with the identified parameters (baselines only;
-    /// default: config [control] friction_feedforward).
+    /// default: control.friction_feedforward in the config).
     #[arg(long, value_enum, value_name = "on|off")]
     pub friction_ff: Option<OnOff>,
     /// Write the trajectory, one row per tick, to this CSV file.
