@@ -25,13 +25,20 @@
 //! # Ok::<(), crane_control::LqrDesignError>(())
 //! ```
 
+mod adaptive;
 pub mod care;
 mod design_check;
 mod friction;
+pub mod funnel;
+pub mod reference;
 mod limit;
 mod lqr;
 mod smc;
 
+pub use adaptive::{
+    Adaptive, AdaptiveDesignError, AdaptiveFunnels, AdaptiveGains, AdaptiveOptions, AdaptiveParams,
+    AdaptiveStart, ErrorDynamics, FilterStart, MatchedAdaptation, PathSpec,
+};
 pub use friction::FrictionFeedForward;
 pub use limit::{Command, ForceLimit, Limited};
 pub use lqr::{Lqr, LqrDesignError, LqrGain};
@@ -57,8 +64,10 @@ pub struct Diagnostics {
     /// Error coordinates: `X = [x - x_d, x-dot, theta, theta-dot]` for LQR and SMC, the
     /// transformed errors `z1..z4` for the adaptive law.
     pub errors: [f64; 4],
-    /// Adaptive estimates `(theta-hat, D-hat, p-hat)` (adaptive law).
-    pub estimates: [f64; 3],
+    /// Adaptive estimates: `(theta-hat, D-hat, p-hat, 0)` for the paper's law; the
+    /// matched-parameter estimates `(M-hat, m_p-hat, f1-hat, f2-hat)` for
+    /// `adaptive-plus`.
+    pub estimates: [f64; 4],
     /// The performance function `kappa(t)` (adaptive law).
     pub performance_bound: f64,
     /// The state left the domain of the law's transforms (adaptive law).
@@ -99,6 +108,8 @@ pub enum AnyController {
     Lqr(Lqr),
     /// Sliding-mode control, eq. (45).
     Smc(Smc),
+    /// The adaptive controller of the paper's Section III (either variant).
+    Adaptive(Adaptive),
 }
 
 impl Controller for AnyController {
@@ -106,6 +117,7 @@ impl Controller for AnyController {
         match self {
             AnyController::Lqr(c) => c.reset(),
             AnyController::Smc(c) => c.reset(),
+            AnyController::Adaptive(c) => c.reset(),
         }
     }
     #[inline]
@@ -113,18 +125,21 @@ impl Controller for AnyController {
         match self {
             AnyController::Lqr(c) => c.step(measured, setpoint),
             AnyController::Smc(c) => c.step(measured, setpoint),
+            AnyController::Adaptive(c) => c.step(measured, setpoint),
         }
     }
     fn period_s(&self) -> f64 {
         match self {
             AnyController::Lqr(c) => c.period_s(),
             AnyController::Smc(c) => c.period_s(),
+            AnyController::Adaptive(c) => c.period_s(),
         }
     }
     fn name(&self) -> &'static str {
         match self {
             AnyController::Lqr(c) => c.name(),
             AnyController::Smc(c) => c.name(),
+            AnyController::Adaptive(c) => c.name(),
         }
     }
 }

@@ -44,7 +44,7 @@ impl CraneParams {
     /// The paper's eq. (17) bound `sqrt(g³ / l)` on `|x4|`, below which the gain
     /// `k_eta` of eq. (16) stays positive.
     pub fn x4_bound(&self) -> f64 {
-        (self.gravity_m_per_s2.powi(3) / self.rope_length_m).sqrt()
+        crate::transform::RopeGeometry::from(self).x4_bound()
     }
 }
 

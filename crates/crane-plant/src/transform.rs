@@ -33,6 +33,33 @@
 
 use crate::{CraneParams, Friction, State};
 
+/// What the change of variables needs of the crane: the rope length and gravity, and
+/// nothing else. The adaptive controller works from this alone (the paper's
+/// Assumption 1: `l` is known; `M`, `m_p` and the friction are not).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RopeGeometry {
+    /// Rope length `l`.
+    pub rope_length_m: f64,
+    /// Gravitational acceleration `g`.
+    pub gravity_m_per_s2: f64,
+}
+
+impl RopeGeometry {
+    /// The eq. (17) bound `sqrt(g³ / l)` on `|x4|`.
+    pub fn x4_bound(&self) -> f64 {
+        (self.gravity_m_per_s2.powi(3) / self.rope_length_m).sqrt()
+    }
+}
+
+impl From<&CraneParams> for RopeGeometry {
+    fn from(p: &CraneParams) -> Self {
+        RopeGeometry {
+            rope_length_m: p.rope_length_m,
+            gravity_m_per_s2: p.gravity_m_per_s2,
+        }
+    }
+}
+
 /// The transformed coordinates of eq. (8), (13).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Transformed {
@@ -68,7 +95,7 @@ pub fn mu_inverse(rope_length_m: f64, mu_m: f64) -> f64 {
 
 /// The transformed coordinates of `state` for target position `target_m`.
 #[inline]
-pub fn transform(p: &CraneParams, state: &State, target_m: f64) -> Transformed {
+pub fn transform(p: &RopeGeometry, state: &State, target_m: f64) -> Transformed {
     let l = p.rope_length_m;
     let g = p.gravity_m_per_s2;
     let cos = state.theta_rad.cos();
@@ -83,7 +110,7 @@ pub fn transform(p: &CraneParams, state: &State, target_m: f64) -> Transformed {
 /// The gain `k_eta = 1 - l x4² / (g² + x3²)^1.5` of eq. (16): `eta2-dot = k_eta x3`.
 /// Positive while `|x4| < sqrt(g³ / l)` (eq. 17).
 #[inline]
-pub fn k_eta(p: &CraneParams, x3: f64, x4: f64) -> f64 {
+pub fn k_eta(p: &RopeGeometry, x3: f64, x4: f64) -> f64 {
     let g = p.gravity_m_per_s2;
     1.0 - p.rope_length_m * x4 * x4 / (g * g + x3 * x3).powf(1.5)
 }

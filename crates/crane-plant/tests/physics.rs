@@ -161,8 +161,8 @@ fn transformed_rates(plant: &Plant, s: State, t: f64, u: f64, target: f64) -> [f
     let h = 1e-5;
     let fwd = Plant::new(plant.params, plant.friction, plant.disturbance, h, 1);
     let back = Plant::new(plant.params, plant.friction, plant.disturbance, -h, 1);
-    let a = transform::transform(&plant.params, &fwd.advance(s, t, u), target);
-    let b = transform::transform(&plant.params, &back.advance(s, t, u), target);
+    let a = transform::transform(&(&plant.params).into(), &fwd.advance(s, t, u), target);
+    let b = transform::transform(&(&plant.params).into(), &back.advance(s, t, u), target);
     [
         (a.eta1 - b.eta1) / (2.0 * h),
         (a.eta2 - b.eta2) / (2.0 * h),
@@ -210,13 +210,13 @@ proptest! {
         let push = Disturbance::TrolleyPulse { start_s: 0.0, duration_s: 10.0, force_n: dist };
         let plant = Plant::new(P, RIG_FRICTION, push, T, 1);
         let s = State { x_m: x, v_m_per_s: v, theta_rad: th, omega_rad_per_s: w };
-        let z = transform::transform(&P, &s, target);
+        let z = transform::transform(&(&P).into(), &s, target);
         let rates = transformed_rates(&plant, s, 1.0, u, target);
         close(rates[0], z.eta2, "eta1-dot = eta2");
         let eta2_dot = z.x3 - P.rope_length_m * z.x3 * z.x4 * z.x4
             / (P.gravity_m_per_s2.powi(2) + z.x3 * z.x3).powf(1.5);
         close(rates[1], eta2_dot, "eta2-dot");
-        close(rates[1], transform::k_eta(&P, z.x3, z.x4) * z.x3, "eta2-dot = k_eta x3 (16)");
+        close(rates[1], transform::k_eta(&(&P).into(), z.x3, z.x4) * z.x3, "eta2-dot = k_eta x3 (16)");
         close(rates[2], z.x4, "x3-dot = x4");
         let terms = Eq14Terms::at(&P, &RIG_FRICTION, &s, dist);
         close(rates[3], terms.x4_dot(u), "x4-dot");
