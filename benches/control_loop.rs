@@ -1,7 +1,8 @@
 //! Benchmarks of the per-tick work and of a whole offline run.
 //!
 //! `cargo bench --bench control_loop`. Targets on the 2-core development VM: a
-//! controller step under 1 µs, a 10 s closed-loop run (10 000 ticks) under 10 ms.
+//! baseline controller step under 1 µs, an adaptive step under 2 µs, a 10 s
+//! closed-loop run (10 000 ticks) under 10 ms.
 
 use crane_config::Config;
 use crane_control::Setpoint;
@@ -33,14 +34,21 @@ fn bench(c: &mut Criterion) {
         b.iter(|| plant.advance(black_box(moving), black_box(1.0), black_box(2.0)))
     });
 
-    for (name, kind) in [("lqr_step", "lqr"), ("smc_step", "smc")] {
+    for (name, kind, ff) in [
+        ("lqr_step", "lqr", true),
+        ("smc_step", "smc", true),
+        ("adaptive_step", "adaptive", false),
+        ("adaptive_plus_step", "adaptive-plus", false),
+    ] {
         let mut layer = toml::Table::new();
         let mut control = toml::Table::new();
         control.insert("controller".into(), kind.into());
-        control.insert("friction_feedforward".into(), true.into());
+        control.insert("friction_feedforward".into(), ff.into());
         layer.insert("control".into(), toml::Value::Table(control));
         let cfg = config.with_overrides(layer, "bench").expect("valid");
         let mut ctl = cfg.control.build("bench").expect("design");
+        // Steps from the same state: the adaptive laws advance their clock and
+        // estimates each call, as they do in the loop.
         c.bench_function(name, |b| {
             b.iter(|| ctl.step(black_box(&moving), black_box(&setpoint)))
         });

@@ -1,11 +1,14 @@
 //! Validation of the raw file into checked types.
 
-use crate::raw::{RawConfig, RawCrane, RawDisturbance, RawFriction};
+use crate::raw::{RawAdaptive, RawAdaptivePlus, RawConfig, RawCrane, RawDisturbance, RawFriction};
 use crate::{ConfigError, FieldError};
 use crane_control::{
-    AnyController, ForceLimit, FrictionFeedForward, Limited, Lqr, LqrGain, Smc, SmcGains,
+    Adaptive, AdaptiveFunnels, AdaptiveGains, AdaptiveOptions, AdaptiveParams, AdaptiveStart,
+    AnyController, FilterStart, ForceLimit, FrictionFeedForward, Limited, Lqr, LqrGain,
+    MatchedAdaptation, PathSpec, Smc, SmcGains,
 };
 use crane_metrics::MetricsSpec;
+use crane_plant::transform::RopeGeometry;
 use crane_plant::{CraneParams, Disturbance, Friction, Plant, State};
 use crane_sensing::SensorSpec;
 use std::f64::consts::FRAC_PI_2;
@@ -63,18 +66,34 @@ pub enum ControllerKind {
     Lqr,
     /// Eq. (45).
     Smc,
+    /// The paper's adaptive law (Section III), typos corrected.
+    Adaptive,
+    /// The adaptive law with the improvements of `docs/control-law.md`.
+    AdaptivePlus,
 }
 
 impl ControllerKind {
     /// Every kind, in the order the CLI lists them.
-    pub const ALL: [ControllerKind; 2] = [ControllerKind::Lqr, ControllerKind::Smc];
+    pub const ALL: [ControllerKind; 4] = [
+        ControllerKind::Lqr,
+        ControllerKind::Smc,
+        ControllerKind::Adaptive,
+        ControllerKind::AdaptivePlus,
+    ];
 
     /// The name used in the config and on the command line.
     pub fn name(self) -> &'static str {
         match self {
             ControllerKind::Lqr => "lqr",
             ControllerKind::Smc => "smc",
+            ControllerKind::Adaptive => "adaptive",
+            ControllerKind::AdaptivePlus => "adaptive-plus",
         }
+    }
+
+    /// `true` for the model-based baselines that can use the friction feed-forward.
+    pub fn is_baseline(self) -> bool {
+        matches!(self, ControllerKind::Lqr | ControllerKind::Smc)
     }
 
     /// The kind called `name`.
@@ -110,6 +129,10 @@ pub struct ControlConfig {
     pub lqr: LqrGain,
     /// SMC gains.
     pub smc: SmcGains,
+    /// The paper's adaptive law.
+    pub adaptive: AdaptiveParams,
+    /// `adaptive-plus`.
+    pub adaptive_plus: AdaptiveParams,
 }
 
 impl ControlConfig {
@@ -132,6 +155,14 @@ impl ControlConfig {
             ControllerKind::Smc => AnyController::Smc(
                 Smc::new(&self.model, self.smc, ff, self.period_s)
                     .map_err(|e| design("control.smc", e.to_string()))?,
+            ),
+            ControllerKind::Adaptive => AnyController::Adaptive(
+                Adaptive::new(self.adaptive, self.period_s)
+                    .map_err(|e| design("control.adaptive", e.to_string()))?,
+            ),
+            ControllerKind::AdaptivePlus => AnyController::Adaptive(
+                Adaptive::new(self.adaptive_plus, self.period_s)
+                    .map_err(|e| design("control.adaptive_plus", e.to_string()))?,
             ),
         };
         Ok(Limited::new(law, ForceLimit::new(self.max_force_n)))
@@ -402,6 +433,164 @@ impl Checker {
     }
 }
 
+const POSITIVE_GAIN: Range = open_closed(0.0, 1.0e6);
+const LEAKAGE: Range = closed(0.0, 1.0e6);
+const FILTER_EPS: Range = closed(1.0e-4, 10.0);
+const KAPPA: Range = open_closed(0.0, 1.0e3);
+const FUNNEL: Range = open_closed(0.0, 1.0e3);
+const FRACTION: Range = open_closed(0.0, 1.0);
+const ESTIMATE: Range = closed(-1.0e6, 1.0e6);
+const FIT: Range = closed(0.0, 0.99);
+const PATH_SWING_DEG: Range = open(0.0, 45.0);
+const PATH_RAMP: Range = open_closed(0.0, 10.0);
+const PRIOR: Range = closed(-1.0e4, 1.0e4);
+
+impl Checker {
+    fn array<const N: usize>(&mut self, field: &str, v: [f64; N], range: Range) -> [f64; N] {
+        for (i, &x) in v.iter().enumerate() {
+            self.f(&format!("{field}[{i}]"), x, range);
+        }
+        v
+    }
+
+    fn adaptive(&mut self, a: &RawAdaptive, rope: RopeGeometry) -> AdaptiveParams {
+        const AT: &str = "control.adaptive";
+        let filters = match a.filter_start.as_str() {
+            "steady" => FilterStart::Steady,
+            "zero" => FilterStart::Zero,
+            other => {
+                self.other(
+                    &format!("{AT}.filter_start"),
+                    format!("{other:?}"),
+                    "one of steady, zero",
+                );
+                FilterStart::Steady
+            }
+        };
+        let kappa_inf = self.f(&format!("{AT}.kappa_inf"), a.kappa_inf, KAPPA);
+        let kappa0 = self.f(&format!("{AT}.kappa0"), a.kappa0, KAPPA);
+        if kappa0 < kappa_inf {
+            self.other(
+                &format!("{AT}.kappa0"),
+                format!("{kappa0:?}"),
+                &format!("kappa0 >= kappa_inf = {kappa_inf}"),
+            );
+        }
+        AdaptiveParams {
+            rope,
+            gains: AdaptiveGains {
+                k: self.array(&format!("{AT}.k"), a.k, POSITIVE_GAIN),
+                kd: self.f(&format!("{AT}.kd"), a.kd, LEAKAGE),
+                ktheta: self.f(&format!("{AT}.ktheta"), a.ktheta, LEAKAGE),
+                kp: self.f(&format!("{AT}.kp"), a.kp, LEAKAGE),
+                filter_eps_s: self.array(&format!("{AT}.filter_eps_s"), a.filter_eps_s, FILTER_EPS),
+                chi_rate_per_s: self.f(&format!("{AT}.chi_rate_per_s"), a.chi_rate_per_s, LEAKAGE),
+            },
+            funnels: AdaptiveFunnels {
+                kappa0,
+                kappa_inf,
+                kappa_rate_per_s: self.f(
+                    &format!("{AT}.kappa_rate_per_s"),
+                    a.kappa_rate_per_s,
+                    LEAKAGE,
+                ),
+                s1: self.array(&format!("{AT}.s1"), a.s1, FUNNEL),
+                s2: self.array(&format!("{AT}.s2"), a.s2, FUNNEL),
+                x4_fraction: self.f(&format!("{AT}.x4_fraction"), a.x4_fraction, FRACTION),
+            },
+            start: AdaptiveStart {
+                theta_hat: self.f(&format!("{AT}.theta_hat0"), a.theta_hat0, ESTIMATE),
+                d_hat: self.f(&format!("{AT}.d_hat0"), a.d_hat0, ESTIMATE),
+                p_hat: self.f(&format!("{AT}.p_hat0"), a.p_hat0, ESTIMATE),
+                filters,
+            },
+            options: AdaptiveOptions::PAPER,
+            name: "adaptive",
+        }
+    }
+
+    fn adaptive_plus(&mut self, a: &RawAdaptivePlus, rope: RopeGeometry) -> AdaptiveParams {
+        const AT: &str = "control.adaptive_plus";
+        let kappa_inf = self.f(&format!("{AT}.kappa_inf"), a.kappa_inf, KAPPA);
+        let prior = self.array(&format!("{AT}.prior"), a.prior, PRIOR);
+        let mass_min_kg = self.f(
+            &format!("{AT}.mass_min_kg"),
+            a.mass_min_kg,
+            open_closed(0.0, 1.0e4),
+        );
+        if prior[0] < mass_min_kg || prior[1] < 0.0 || prior[2] < 0.0 || prior[3] > 0.0 {
+            self.other(
+                &format!("{AT}.prior"),
+                format!("{prior:?}"),
+                "(M >= mass_min_kg, m_p >= 0, f1 >= 0, f2 <= 0)",
+            );
+        }
+        AdaptiveParams {
+            rope,
+            gains: AdaptiveGains {
+                k: self.array(&format!("{AT}.k"), a.k, POSITIVE_GAIN),
+                filter_eps_s: self.array(&format!("{AT}.filter_eps_s"), a.filter_eps_s, FILTER_EPS),
+                ..AdaptiveGains::PAPER
+            },
+            funnels: AdaptiveFunnels {
+                kappa0: kappa_inf,
+                kappa_inf,
+                kappa_rate_per_s: self.f(
+                    &format!("{AT}.kappa_rate_per_s"),
+                    a.kappa_rate_per_s,
+                    LEAKAGE,
+                ),
+                s1: self.array(&format!("{AT}.s1"), a.s1, FUNNEL),
+                s2: self.array(&format!("{AT}.s2"), a.s2, FUNNEL),
+                x4_fraction: self.f(&format!("{AT}.x4_fraction"), a.x4_fraction, FRACTION),
+            },
+            start: AdaptiveStart {
+                theta_hat: 0.0,
+                d_hat: 0.0,
+                p_hat: 0.0,
+                filters: FilterStart::Steady,
+            },
+            options: AdaptiveOptions {
+                chi_floor: 0.0,
+                fit_kappa0: self.f(&format!("{AT}.fit_kappa0"), a.fit_kappa0, FIT),
+                restart_on_exit: a.restart_on_exit,
+                p_hat_bounds: None,
+                path: Some(PathSpec {
+                    max_swing_rad: self
+                        .f(
+                            &format!("{AT}.path_max_swing_deg"),
+                            a.path_max_swing_deg,
+                            PATH_SWING_DEG,
+                        )
+                        .to_radians(),
+                    ramp_s: self.f(&format!("{AT}.path_ramp_s"), a.path_ramp_s, PATH_RAMP),
+                }),
+                coupling_rad_per_s: Some(self.array(
+                    &format!("{AT}.coupling_rad_per_s"),
+                    a.coupling_rad_per_s,
+                    POSITIVE_GAIN,
+                )),
+                matched: Some(MatchedAdaptation {
+                    prior,
+                    gains: self.array(
+                        &format!("{AT}.adaptation_gains"),
+                        a.adaptation_gains,
+                        LEAKAGE,
+                    ),
+                    leakage_per_s: self.f(&format!("{AT}.leakage_per_s"), a.leakage_per_s, LEAKAGE),
+                    coulomb_velocity_m_per_s: self.f(
+                        &format!("{AT}.coulomb_velocity_m_per_s"),
+                        a.coulomb_velocity_m_per_s,
+                        COULOMB_VELOCITY,
+                    ),
+                    mass_min_kg,
+                }),
+            },
+            name: "adaptive-plus",
+        }
+    }
+}
+
 fn given(b: bool) -> &'static str {
     if b { "given" } else { "missing" }
 }
@@ -514,6 +703,10 @@ pub(crate) fn validate(raw: &RawConfig, source_name: &str) -> Result<Config, Con
             ),
         );
     }
+    // The adaptive laws know the rope length and gravity, nothing else of the crane.
+    let rope = RopeGeometry::from(&model);
+    let adaptive = c.adaptive(&k.adaptive, rope);
+    let adaptive_plus = c.adaptive_plus(&k.adaptive_plus, rope);
     let control = ControlConfig {
         kind,
         period_s: c.f("control.period_s", k.period_s, PERIOD),
@@ -524,6 +717,8 @@ pub(crate) fn validate(raw: &RawConfig, source_name: &str) -> Result<Config, Con
         identified_friction: c.friction("control.identified_friction", &k.identified_friction),
         lqr: c.lqr(&k.lqr),
         smc,
+        adaptive,
+        adaptive_plus,
     };
     let metrics = MetricsConfig {
         spec: MetricsSpec {

@@ -102,6 +102,10 @@ pub trait Controller {
 
 /// The configured control law, one variant per law, so the tick can call it without a
 /// trait object or an allocation.
+// The adaptive law carries its whole state inline (~600 bytes). The controller is built
+// once and stepped in place, so the size costs nothing per tick, and boxing would add a
+// pointer chase to every step.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone)]
 pub enum AnyController {
     /// Linear-quadratic regulator, eq. (44).
