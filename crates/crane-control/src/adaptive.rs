@@ -134,17 +134,19 @@ pub struct AdaptiveOptions {
 /// factor `varsigma`:
 /// `x4-dot = varsigma [u + m_p l theta-dot² sin theta - (M + m_p) x3 + F_r + d] + psi`.
 /// The force that makes `x4-dot = v` is therefore linear in the constants
-/// `W = (M, m_p, f1, f2)` with known regressors:
+/// `W = (M, m_p, f1, f2, d)` (`d` a slowly varying force on the trolley: a slope, a
+/// cable drag, friction at rest that the `tanh` term misses) with known regressors:
 ///
 /// ```text
 /// u* = W' Y(v),  c = l cos theta / g
 /// Y  = [ x3 + c (v - psi),
 ///        x3 - l theta-dot² sin theta + c sin² theta (v - psi),
 ///        tanh(x-dot / v_c),
-///        -|x-dot| x-dot ]
+///        -|x-dot| x-dot,
+///        -1 ]
 /// ```
 ///
-/// (`d` is left to the feedback.) The law applies `u = W-hat' Y(v)` with
+/// The law applies `u = W-hat' Y(v)` with
 /// `v = (alpha_{3,f}-dot - k4 z4 - cross z3) / lambda_3`, so `z4-dot = -k4 z4 - cross z3 +
 /// lambda_3 varsigma Y' (W-hat - W)`, and adapts `W-hat-dot = -Gamma lambda_3 z4 Y -
 /// sigma (W-hat - W-hat(0))`, projected onto `M-hat >= mass_min`, `m_p-hat >= 0`,
@@ -155,10 +157,10 @@ pub struct AdaptiveOptions {
 /// own smoothing velocity `v_c`; the plant's `v` stays unknown.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MatchedAdaptation {
-    /// `W-hat(0) = (M, m_p, f1, f2)` prior.
-    pub prior: [f64; 4],
+    /// `W-hat(0) = (M, m_p, f1, f2, d)` prior.
+    pub prior: [f64; 5],
     /// Adaptation gains `Gamma` per parameter.
-    pub gains: [f64; 4],
+    pub gains: [f64; 5],
     /// Leakage `sigma` toward the prior, 1/s.
     pub leakage_per_s: f64,
     /// Smoothing velocity `v_c` of the Coulomb regressor.
@@ -317,8 +319,8 @@ struct Run {
     theta_hat: f64,
     d_hat: f64,
     p_hat: f64,
-    /// Matched-parameter estimates `(M, m_p, f1, f2)` (`adaptive-plus`).
-    w_hat: [f64; 4],
+    /// Matched-parameter estimates `(M, m_p, f1, f2, d)` (`adaptive-plus`).
+    w_hat: [f64; 5],
     started: bool,
     /// The payload path of the current move (`adaptive-plus`).
     path: Option<PayloadPath>,
@@ -520,7 +522,7 @@ impl Run {
             theta_hat: p.start.theta_hat,
             d_hat: p.start.d_hat,
             p_hat: p.start.p_hat,
-            w_hat: p.options.matched.map_or([0.0; 4], |m| m.prior),
+            w_hat: p.options.matched.map_or([0.0; 5], |m| m.prior),
             started: false,
             path: None,
         }
@@ -562,7 +564,7 @@ impl Controller for Adaptive {
             }
             None => self.lost(Diagnostics {
                 performance_bound: self.kappa().0,
-                estimates: [self.run.theta_hat, self.run.d_hat, self.run.p_hat, 0.0],
+                estimates: [self.run.theta_hat, self.run.d_hat, self.run.p_hat, 0.0, 0.0],
                 ..Diagnostics::default()
             }),
         };
@@ -675,6 +677,7 @@ impl Adaptive {
                 x3_abs - rope.rope_length_m * w2 * sin + c * sin * sin * vm,
                 (m.v_m_per_s / ma.coulomb_velocity_m_per_s).tanh(),
                 -m.v_m_per_s.abs() * m.v_m_per_s,
+                -1.0,
             ];
             let w = self.run.w_hat;
             let force: f64 = w.iter().zip(y.iter()).map(|(a, b)| a * b).sum();
@@ -682,8 +685,8 @@ impl Adaptive {
                 return None;
             }
             self.advance_filters([target1, target2, target3], [a1f, a2f, a3f]);
-            let mut next = [0.0; 4];
-            for i in 0..4 {
+            let mut next = [0.0; 5];
+            for i in 0..5 {
                 next[i] = w[i]
                     + dt * (-ma.gains[i] * lambda3 * z4 * y[i]
                         - ma.leakage_per_s * (w[i] - ma.prior[i]));
@@ -726,7 +729,7 @@ impl Adaptive {
             force_n: force,
             diagnostics: Diagnostics {
                 errors: [z1, z2, z3, z4],
-                estimates: [self.run.theta_hat, self.run.d_hat, self.run.p_hat, 0.0],
+                estimates: [self.run.theta_hat, self.run.d_hat, self.run.p_hat, 0.0, 0.0],
                 performance_bound: kappa,
                 ..Diagnostics::default()
             },

@@ -30,9 +30,9 @@ pub mod care;
 mod design_check;
 mod friction;
 pub mod funnel;
-pub mod reference;
 mod limit;
 mod lqr;
+pub mod reference;
 mod smc;
 
 pub use adaptive::{
@@ -64,10 +64,10 @@ pub struct Diagnostics {
     /// Error coordinates: `X = [x - x_d, x-dot, theta, theta-dot]` for LQR and SMC, the
     /// transformed errors `z1..z4` for the adaptive law.
     pub errors: [f64; 4],
-    /// Adaptive estimates: `(theta-hat, D-hat, p-hat, 0)` for the paper's law; the
-    /// matched-parameter estimates `(M-hat, m_p-hat, f1-hat, f2-hat)` for
+    /// Adaptive estimates: `(theta-hat, D-hat, p-hat, 0, 0)` for the paper's law; the
+    /// matched-parameter estimates `(M-hat, m_p-hat, f1-hat, f2-hat, d-hat)` for
     /// `adaptive-plus`.
-    pub estimates: [f64; 4],
+    pub estimates: [f64; 5],
     /// The performance function `kappa(t)` (adaptive law).
     pub performance_bound: f64,
     /// The state left the domain of the law's transforms (adaptive law).
