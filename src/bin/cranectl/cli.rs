@@ -26,6 +26,16 @@ pub enum Command {
     ///
     /// Example: cranectl sim --controller smc --target 0.4 --duration 10 --csv run.csv
     Sim(SimArgs),
+    /// Run every controller on the same simulated crane and compare with the paper.
+    ///
+    /// Each control law is run once on the configured plant, sensors and initial
+    /// state; the baselines lqr and smc twice, without and with friction feed-forward.
+    /// The table sets the metrics beside the hardware figures of the paper's
+    /// Experiment 1 (Sec. V-A); with --disturbance the payload is kicked during the
+    /// transport (Experiment 2, for which the paper gives plots only).
+    ///
+    /// Example: cranectl compare --plot figures --update-doc docs/results.md
+    Compare(CompareArgs),
     /// Show or check a configuration.
     Config {
         #[command(subcommand)]
@@ -56,6 +66,10 @@ pub enum ControllerArg {
     Lqr,
     /// Sliding-mode control (paper eq. 45, corrected).
     Smc,
+    /// The paper's adaptive controller (Section III, typos corrected).
+    Adaptive,
+    /// The adaptive controller with the improvements of docs/control-law.md.
+    AdaptivePlus,
 }
 
 impl ControllerArg {
@@ -63,6 +77,8 @@ impl ControllerArg {
         match self {
             ControllerArg::Lqr => "lqr",
             ControllerArg::Smc => "smc",
+            ControllerArg::Adaptive => "adaptive",
+            ControllerArg::AdaptivePlus => "adaptive-plus",
         }
     }
 }
@@ -102,4 +118,38 @@ pub struct SimArgs {
     /// Print the metrics as one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct CompareArgs {
+    /// Configuration file (default: the built-in config/sim.toml).
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// Target trolley position in metres (default: control.target_m in the config).
+    #[arg(long, value_name = "METRES", allow_negative_numbers = true)]
+    pub target: Option<f64>,
+    /// Simulated time of each run in seconds.
+    #[arg(
+        long,
+        value_name = "SECONDS",
+        default_value_t = 10.0,
+        allow_negative_numbers = true
+    )]
+    pub duration: f64,
+    /// Experiment 2: the payload is kicked during the transport (the config's
+    /// plant.disturbance if it has one, else config/scenarios/experiment2-kick.toml).
+    /// Without it, Experiment 1 runs with no disturbance, whatever the config says.
+    #[arg(long)]
+    pub disturbance: bool,
+    /// Print the runs as one JSON object instead of a table.
+    #[arg(long, conflicts_with = "update_doc")]
+    pub json: bool,
+    /// Write the figures (PNG and SVG) into this directory, created if missing.
+    #[arg(long, value_name = "DIR")]
+    pub plot: Option<PathBuf>,
+    /// Run both experiments and rewrite the text between the markers
+    /// compare:begin and compare:end (HTML comments) of this Markdown file with their
+    /// tables and links to the figures; needs --plot.
+    #[arg(long, value_name = "FILE", requires = "plot")]
+    pub update_doc: Option<PathBuf>,
 }

@@ -5,6 +5,8 @@
 //! configuration value, a command-line argument or a file that cannot be read).
 
 mod cli;
+mod compare;
+mod moves;
 mod report;
 mod sim;
 
@@ -59,6 +61,10 @@ fn run(cli: Cli) -> Result<(), Failure> {
         Command::Sim(args) => {
             let config = load(args.config.as_deref())?;
             sim::run(&config, &args)
+        }
+        Command::Compare(args) => {
+            let config = load(args.config.as_deref())?;
+            compare::run(&config, &args)
         }
         Command::Config { command } => match command {
             ConfigCommand::Show { config } => {

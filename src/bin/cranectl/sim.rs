@@ -2,93 +2,53 @@
 
 use crate::Failure;
 use crate::cli::{OnOff, SimArgs};
+use crate::moves::{self, control_layer};
 use crate::report::{self, RunSummary};
 use crane_config::Config;
-use crane_control::Setpoint;
-use crane_simulator::{SimulatedCrane, TickRecord, run_closed_loop};
-use indicatif::{ProgressBar, ProgressStyle};
+use crane_simulator::TickRecord;
 use serde::Serialize;
 use std::path::Path;
-
-/// Ticks between progress-bar updates.
-const PROGRESS_EVERY: u64 = 1000;
-/// Runs shorter than this many ticks finish before a progress bar would be seen.
-const PROGRESS_MIN_TICKS: u64 = 200_000;
 
 /// The command-line values, each as a one-key layer over the configuration, so they
 /// pass the same checks as the file and an error names the flag.
 fn overrides(args: &SimArgs) -> Vec<(&'static str, toml::Table)> {
-    let layer = |key: &str, value: toml::Value| {
-        let mut control = toml::Table::new();
-        control.insert(key.into(), value);
-        let mut t = toml::Table::new();
-        t.insert("control".into(), toml::Value::Table(control));
-        t
-    };
     let mut out = Vec::new();
     if let Some(c) = args.controller {
-        out.push(("--controller", layer("controller", c.config_name().into())));
+        out.push((
+            "--controller",
+            control_layer("controller", c.config_name().into()),
+        ));
     }
     if let Some(t) = args.target {
-        out.push(("--target", layer("target_m", t.into())));
+        out.push(("--target", control_layer("target_m", t.into())));
     }
     if let Some(ff) = args.friction_ff {
         out.push((
             "--friction-ff",
-            layer("friction_feedforward", (ff == OnOff::On).into()),
+            control_layer("friction_feedforward", (ff == OnOff::On).into()),
         ));
     }
     out
 }
 
 pub fn run(config: &Config, args: &SimArgs) -> Result<(), Failure> {
-    if !(args.duration > 0.0 && args.duration <= 86_400.0) {
-        return Err(Failure::Input(format!(
-            "--duration {} is not allowed: 0 < seconds <= 86400",
-            args.duration
-        )));
-    }
-    let mut config = config.clone();
-    for (flag, layer) in overrides(args) {
-        config = config.with_overrides(layer, flag)?;
-    }
-    let mut controller = config.control.build(&config.source_name)?;
-    let mut crane =
-        SimulatedCrane::new(config.plant_model(), config.plant.initial, &config.sensors);
-    let ticks = (args.duration / config.control.period_s).round() as u64;
-    let setpoint = Setpoint {
-        target_m: config.control.target_m,
-    };
+    moves::check_duration(args.duration)?;
+    let config = moves::apply_layers(config, overrides(args))?;
+    let ticks = moves::ticks(&config, args.duration);
 
     let mut csv = match &args.csv {
         Some(path) => Some(open_csv(path)?),
         None => None,
     };
-    let progress = (ticks >= PROGRESS_MIN_TICKS).then(|| progress_bar(ticks));
     let mut csv_error = None;
-    let metrics = run_closed_loop(
-        &mut crane,
-        &mut controller,
-        setpoint,
-        ticks,
-        config.metrics.spec,
-        |rec| {
-            if let Some(w) = csv.as_mut()
-                && csv_error.is_none()
-                && let Err(e) = w.serialize(CsvRow::from(rec))
-            {
-                csv_error = Some(e);
-            }
-            if let Some(p) = &progress
-                && rec.tick % PROGRESS_EVERY == 0
-            {
-                p.set_position(rec.tick);
-            }
-        },
-    );
-    if let Some(p) = progress {
-        p.finish_and_clear();
-    }
+    let metrics = moves::simulate(&config, ticks, |rec| {
+        if let Some(w) = csv.as_mut()
+            && csv_error.is_none()
+            && let Err(e) = w.serialize(CsvRow::from(rec))
+        {
+            csv_error = Some(e);
+        }
+    })?;
     if let (Some(path), Some(e)) = (&args.csv, csv_error) {
         return Err(Failure::Runtime(format!(
             "{}: cannot write: {e}",
@@ -103,7 +63,7 @@ pub fn run(config: &Config, args: &SimArgs) -> Result<(), Failure> {
     let summary = RunSummary {
         controller: config.control.kind.name(),
         friction_feedforward: config.control.friction_feedforward,
-        target_m: setpoint.target_m,
+        target_m: config.control.target_m,
         metrics,
     };
     if args.json {
@@ -120,15 +80,6 @@ pub fn run(config: &Config, args: &SimArgs) -> Result<(), Failure> {
 fn open_csv(path: &Path) -> Result<csv::Writer<std::fs::File>, Failure> {
     csv::Writer::from_path(path)
         .map_err(|e| Failure::Input(format!("--csv {}: cannot create: {e}", path.display())))
-}
-
-fn progress_bar(ticks: u64) -> ProgressBar {
-    let bar = ProgressBar::new(ticks);
-    bar.set_style(
-        ProgressStyle::with_template("simulating {bar:40} {percent:>3}% ({eta} left)")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
-    bar
 }
 
 /// One row of the trajectory CSV. Column names carry their units.
