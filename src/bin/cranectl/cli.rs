@@ -89,39 +89,9 @@ pub enum OnOff {
     Off,
 }
 
+/// What every simulated move needs: the configuration, the target, the duration.
 #[derive(Debug, Args)]
-pub struct SimArgs {
-    /// Configuration file (default: the built-in config/sim.toml).
-    #[arg(long, value_name = "FILE")]
-    pub config: Option<PathBuf>,
-    /// Control law (default: control.controller in the config).
-    #[arg(long, value_enum)]
-    pub controller: Option<ControllerArg>,
-    /// Target trolley position in metres (default: control.target_m in the config).
-    #[arg(long, value_name = "METRES", allow_negative_numbers = true)]
-    pub target: Option<f64>,
-    /// Simulated time in seconds.
-    #[arg(
-        long,
-        value_name = "SECONDS",
-        default_value_t = 10.0,
-        allow_negative_numbers = true
-    )]
-    pub duration: f64,
-    /// Compensate rail friction with the identified parameters (baselines only;
-    /// default: control.friction_feedforward in the config).
-    #[arg(long, value_enum, value_name = "on|off")]
-    pub friction_ff: Option<OnOff>,
-    /// Write the trajectory, one row per tick, to this CSV file.
-    #[arg(long, value_name = "FILE")]
-    pub csv: Option<PathBuf>,
-    /// Print the metrics as one JSON object instead of a table.
-    #[arg(long)]
-    pub json: bool,
-}
-
-#[derive(Debug, Args)]
-pub struct CompareArgs {
+pub struct RunArgs {
     /// Configuration file (default: the built-in config/sim.toml).
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
@@ -136,6 +106,31 @@ pub struct CompareArgs {
         allow_negative_numbers = true
     )]
     pub duration: f64,
+}
+
+#[derive(Debug, Args)]
+pub struct SimArgs {
+    #[command(flatten)]
+    pub run: RunArgs,
+    /// Control law (default: control.controller in the config).
+    #[arg(long, value_enum)]
+    pub controller: Option<ControllerArg>,
+    /// Compensate rail friction with the identified parameters (baselines only;
+    /// default: control.friction_feedforward in the config).
+    #[arg(long, value_enum, value_name = "on|off")]
+    pub friction_ff: Option<OnOff>,
+    /// Write the trajectory, one row per tick, to this CSV file.
+    #[arg(long, value_name = "FILE")]
+    pub csv: Option<PathBuf>,
+    /// Print the metrics as one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct CompareArgs {
+    #[command(flatten)]
+    pub run: RunArgs,
     /// Experiment 2: the payload is kicked during the transport (the config's
     /// plant.disturbance if it has one, else config/scenarios/experiment2-kick.toml).
     /// Without it, Experiment 1 runs with no disturbance, whatever the config says.

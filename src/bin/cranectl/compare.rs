@@ -225,10 +225,11 @@ struct JsonReport<'a> {
 }
 
 pub fn run(config: &Config, args: &CompareArgs) -> Result<(), Failure> {
-    moves::check_duration(args.duration)?;
+    moves::check_duration(args.run.duration)?;
     let base = moves::apply_layers(
         config,
-        args.target
+        args.run
+            .target
             .map(|t| ("--target", control_layer("target_m", t.into()))),
     )?;
     // The document is checked before anything runs, so a wrong file fails at once.
@@ -251,7 +252,7 @@ pub fn run(config: &Config, args: &CompareArgs) -> Result<(), Failure> {
     let record = args.plot.is_some();
     let results = experiments
         .iter()
-        .map(|&e| run_experiment(&base, e, args.duration, record))
+        .map(|&e| run_experiment(&base, e, args.run.duration, record))
         .collect::<Result<Vec<_>, _>>()?;
 
     let mut written = Vec::new();
@@ -921,14 +922,14 @@ fn relative(from: &Path, to: &Path) -> PathBuf {
 /// The command that regenerates the section, as the user gave it.
 fn invocation(args: &CompareArgs) -> String {
     let mut cmd = String::from("cargo run --release -- compare");
-    if let Some(c) = &args.config {
+    if let Some(c) = &args.run.config {
         let _ = write!(cmd, " --config {}", c.display());
     }
-    if let Some(t) = args.target {
+    if let Some(t) = args.run.target {
         let _ = write!(cmd, " --target {t}");
     }
-    if args.duration != 10.0 {
-        let _ = write!(cmd, " --duration {}", args.duration);
+    if args.run.duration != 10.0 {
+        let _ = write!(cmd, " --duration {}", args.run.duration);
     }
     if let Some(p) = &args.plot {
         let _ = write!(cmd, " --plot {}", p.display());

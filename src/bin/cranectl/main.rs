@@ -59,11 +59,11 @@ fn load(path: Option<&std::path::Path>) -> Result<Config, Failure> {
 fn run(cli: Cli) -> Result<(), Failure> {
     match cli.command {
         Command::Sim(args) => {
-            let config = load(args.config.as_deref())?;
+            let config = load(args.run.config.as_deref())?;
             sim::run(&config, &args)
         }
         Command::Compare(args) => {
-            let config = load(args.config.as_deref())?;
+            let config = load(args.run.config.as_deref())?;
             compare::run(&config, &args)
         }
         Command::Config { command } => match command {

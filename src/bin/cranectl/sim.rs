@@ -19,7 +19,7 @@ fn overrides(args: &SimArgs) -> Vec<(&'static str, toml::Table)> {
             control_layer("controller", c.config_name().into()),
         ));
     }
-    if let Some(t) = args.target {
+    if let Some(t) = args.run.target {
         out.push(("--target", control_layer("target_m", t.into())));
     }
     if let Some(ff) = args.friction_ff {
@@ -32,9 +32,9 @@ fn overrides(args: &SimArgs) -> Vec<(&'static str, toml::Table)> {
 }
 
 pub fn run(config: &Config, args: &SimArgs) -> Result<(), Failure> {
-    moves::check_duration(args.duration)?;
+    moves::check_duration(args.run.duration)?;
     let config = moves::apply_layers(config, overrides(args))?;
-    let ticks = moves::ticks(&config, args.duration);
+    let ticks = moves::ticks(&config, args.run.duration);
 
     let mut csv = match &args.csv {
         Some(path) => Some(open_csv(path)?),
