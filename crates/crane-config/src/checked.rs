@@ -585,6 +585,14 @@ impl Checker {
                     ),
                     mass_min_kg,
                 }),
+                payload_observer_rad_per_s: {
+                    let w = self.f(
+                        &format!("{AT}.payload_observer_rad_per_s"),
+                        a.payload_observer_rad_per_s,
+                        closed(0.0, 300.0),
+                    );
+                    (w > 0.0).then_some(w)
+                },
             },
             name: "adaptive-plus",
         }

@@ -172,6 +172,7 @@ pub struct RawAdaptivePlus {
     pub leakage_per_s: f64,
     pub coulomb_velocity_m_per_s: f64,
     pub mass_min_kg: f64,
+    pub payload_observer_rad_per_s: f64,
 }
 
 /// `[control.lqr]`: either `q_diag` and `r`, or `gain`.

@@ -125,6 +125,16 @@ pub struct AdaptiveOptions {
     /// enter the last line of eq. (14) matched with the input (see
     /// [`MatchedAdaptation`]). `None` is the paper.
     pub matched: Option<MatchedAdaptation>,
+    /// Take `eta2` (to first order the payload velocity) from an observer of the payload
+    /// instead of the differentiated encoders, with this bandwidth (rad/s). The
+    /// kinematics are known exactly from `l` and `g`: `eta1-dot = eta2`,
+    /// `eta2-dot = k_eta x3`, and `x3 = -g tan theta` is measured directly, so the
+    /// observer integrates the measured angle instead of differentiating it; it is
+    /// corrected by `x + mu(theta)`, a position. With the angle encoder's quantisation
+    /// the differentiated `eta2` carries ±0.06 m/s of noise, which the chain of filters
+    /// (23) and `1/lambda_3` amplify into force bursts of several newtons. `None` is the
+    /// paper.
+    pub payload_observer_rad_per_s: Option<f64>,
 }
 
 /// Step 4 of `adaptive-plus`: certainty-equivalence adaptation of the parameters that
@@ -189,6 +199,7 @@ impl AdaptiveOptions {
         path: None,
         coupling_rad_per_s: None,
         matched: None,
+        payload_observer_rad_per_s: None,
     };
 }
 
@@ -260,10 +271,27 @@ impl ErrorDynamics {
         kappa: f64,
         kappa_dot: f64,
     ) -> Option<ErrorDynamics> {
+        ErrorDynamics::at_with_eta2(rope, funnels, state, reference, kappa, kappa_dot, None)
+    }
+
+    /// [`ErrorDynamics::at`] with `eta2` taken from `eta2` when given (an observer's
+    /// estimate) instead of from the state's velocities.
+    pub fn at_with_eta2(
+        rope: &RopeGeometry,
+        funnels: &[Funnel; 3],
+        state: &State,
+        reference: &PathPoint,
+        kappa: f64,
+        kappa_dot: f64,
+        eta2: Option<f64>,
+    ) -> Option<ErrorDynamics> {
         if !transform::in_domain(state.theta_rad) {
             return None;
         }
-        let z = transform::transform(rope, state, reference.p);
+        let mut z = transform::transform(rope, state, reference.p);
+        if let Some(eta2) = eta2 {
+            z.eta2 = eta2;
+        }
         let (y1, y3) = (z.eta1 / kappa, (z.x3 - reference.a) / kappa);
         let e1 = funnels[0].inverse(y1)?;
         let e3 = funnels[1].inverse(y3)?;
@@ -324,6 +352,8 @@ struct Run {
     started: bool,
     /// The payload path of the current move (`adaptive-plus`).
     path: Option<PayloadPath>,
+    /// Payload observer state `(x + mu(theta), eta2)` (`adaptive-plus`).
+    observer: Option<[f64; 2]>,
 }
 
 impl Adaptive {
@@ -471,6 +501,7 @@ impl Adaptive {
     fn restart_funnel(&mut self, state: &State) {
         self.run.t_s = 0.0;
         self.run.fresh = true;
+        self.run.observer = None;
         let rope = self.params.rope;
         self.run.path = match self.params.options.path {
             Some(spec) if transform::in_domain(state.theta_rad) => {
@@ -525,6 +556,7 @@ impl Run {
             w_hat: p.options.matched.map_or([0.0; 5], |m| m.prior),
             started: false,
             path: None,
+            observer: None,
         }
     }
 }
@@ -592,6 +624,24 @@ impl Adaptive {
         self.run.fresh = false;
     }
 
+    /// One period of the payload observer (when configured): returns its `eta2`.
+    fn observe_payload(&mut self, m: &State) -> Option<f64> {
+        let w = self.params.options.payload_observer_rad_per_s?;
+        if !m.is_finite() || !transform::in_domain(m.theta_rad) {
+            self.run.observer = None;
+            return None;
+        }
+        let rope = self.params.rope;
+        let z = transform::transform(&rope, m, 0.0);
+        let position = m.x_m + transform::mu(rope.rope_length_m, m.theta_rad);
+        let [p, v] = *self.run.observer.get_or_insert([position, z.eta2]);
+        let err = position - p;
+        let dt = self.period_s;
+        let accel = transform::k_eta(&rope, z.x3, z.x4) * z.x3;
+        self.run.observer = Some([p + dt * (v + 2.0 * w * err), v + dt * (accel + w * w * err)]);
+        Some(v)
+    }
+
     /// The law at the current time, updating filters and estimates; `None` (and no
     /// update) when the state is outside the funnels or a value is not finite.
     fn law(&mut self, m: &State) -> Option<Output> {
@@ -599,7 +649,16 @@ impl Adaptive {
         let rope = self.params.rope;
         let (kappa, kappa_dot) = self.kappa();
         let reference = self.reference();
-        let ed = ErrorDynamics::at(&rope, &self.funnels, m, &reference, kappa, kappa_dot)?;
+        let eta2 = self.observe_payload(m);
+        let ed = ErrorDynamics::at_with_eta2(
+            &rope,
+            &self.funnels,
+            m,
+            &reference,
+            kappa,
+            kappa_dot,
+            eta2,
+        )?;
         let [ref2, ref3] = ed.reference_terms;
         let [e1, e2, e3, e4] = ed.e;
         let [gamma1, gamma2, gamma3, _] = ed.gamma;

@@ -48,6 +48,9 @@ fn at(s: &State, t: f64, target: f64) -> Option<ErrorDynamics> {
 }
 
 proptest! {
+    // Many random states fall outside the funnels and are skipped: allow for that.
+    #![proptest_config(ProptestConfig { max_global_rejects: 1_000_000, ..ProptestConfig::default() })]
+
     /// Eq. (22) as corrected: e-dot from central differences of e(t) along the plant
     /// equals the right-hand side with gamma_i, lambda_i computed by `ErrorDynamics`.
     #[test]
@@ -60,6 +63,9 @@ proptest! {
         let now = at(&s, t, target);
         prop_assume!(now.is_some());
         let now = now.expect("assumed");
+        // Well inside the funnels: at their edges e-dot grows without bound and a
+        // finite difference cannot resolve it.
+        prop_assume!(now.e.iter().all(|e| e.abs() < 3.0));
         let h = 1e-6;
         let step = |dt: f64| Plant::new(P, FRICTION, Disturbance::None, dt, 1).advance(s, t, u);
         let (fwd, back) = (at(&step(h), t + h, target), at(&step(-h), t - h, target));

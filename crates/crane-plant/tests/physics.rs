@@ -156,19 +156,24 @@ fn kick_is_applied_once_in_the_period_that_contains_it() {
     assert!(omegas[11] < omegas[10], "and only once");
 }
 
-/// Central finite difference of the transformed coordinates along the true trajectory.
+/// Central finite difference of the transformed coordinates along the true trajectory,
+/// Richardson-extrapolated (steps h and h/2) so its O(h²) error cancels: the friction's
+/// tanh, steep near x-dot = 0, makes that error visible otherwise.
 fn transformed_rates(plant: &Plant, s: State, t: f64, u: f64, target: f64) -> [f64; 4] {
-    let h = 1e-5;
-    let fwd = Plant::new(plant.params, plant.friction, plant.disturbance, h, 1);
-    let back = Plant::new(plant.params, plant.friction, plant.disturbance, -h, 1);
-    let a = transform::transform(&(&plant.params).into(), &fwd.advance(s, t, u), target);
-    let b = transform::transform(&(&plant.params).into(), &back.advance(s, t, u), target);
-    [
-        (a.eta1 - b.eta1) / (2.0 * h),
-        (a.eta2 - b.eta2) / (2.0 * h),
-        (a.x3 - b.x3) / (2.0 * h),
-        (a.x4 - b.x4) / (2.0 * h),
-    ]
+    let central = |h: f64| {
+        let fwd = Plant::new(plant.params, plant.friction, plant.disturbance, h, 1);
+        let back = Plant::new(plant.params, plant.friction, plant.disturbance, -h, 1);
+        let a = transform::transform(&(&plant.params).into(), &fwd.advance(s, t, u), target);
+        let b = transform::transform(&(&plant.params).into(), &back.advance(s, t, u), target);
+        [
+            (a.eta1 - b.eta1) / (2.0 * h),
+            (a.eta2 - b.eta2) / (2.0 * h),
+            (a.x3 - b.x3) / (2.0 * h),
+            (a.x4 - b.x4) / (2.0 * h),
+        ]
+    };
+    let (coarse, fine) = (central(2e-5), central(1e-5));
+    [0, 1, 2, 3].map(|i| (4.0 * fine[i] - coarse[i]) / 3.0)
 }
 
 fn close(a: f64, b: f64, what: &str) {

@@ -43,37 +43,106 @@ fn run(kind: ControllerKind, edit: impl Fn(&mut Config), target: f64, seconds: f
     }
 }
 
-#[test]
-fn paper_variant_reaches_the_target_within_its_funnels() {
-    let r = run(ControllerKind::Adaptive, |_| {}, 0.4, 12.0);
-    let m = r.metrics;
+/// The plants of the issue, none of which the controllers know: nominal, `M` and `m_p`
+/// each at -30 % and +30 %, and the high-friction rail.
+type PlantEdit = Box<dyn Fn(&mut Config)>;
+
+fn plants() -> Vec<(&'static str, PlantEdit)> {
+    vec![
+        ("nominal", Box::new(|_: &mut Config| {})),
+        (
+            "M -30%",
+            Box::new(|c: &mut Config| c.plant.params.trolley_mass_kg *= 0.7),
+        ),
+        (
+            "M +30%",
+            Box::new(|c: &mut Config| c.plant.params.trolley_mass_kg *= 1.3),
+        ),
+        (
+            "m_p -30%",
+            Box::new(|c: &mut Config| c.plant.params.payload_mass_kg *= 0.7),
+        ),
+        (
+            "m_p +30%",
+            Box::new(|c: &mut Config| c.plant.params.payload_mass_kg *= 1.3),
+        ),
+        (
+            "f1 = 4.4 N",
+            Box::new(|c: &mut Config| c.plant.friction.coulomb_n = 4.4),
+        ),
+    ]
+}
+
+fn assert_arrives(kind: ControllerKind, label: &str, r: &Run) {
+    let m = &r.metrics;
     eprintln!(
-        "adaptive: {m:?}, lost {}, max |x4| {}",
+        "{kind} on {label}: {m:?}, lost {}, max |x4| {:.2}",
         r.lost_ticks, r.max_abs_x4
     );
-    assert!(r.finite);
-    assert_eq!(r.lost_ticks, 0, "the state stayed inside the funnels");
-    assert!(m.transport_time_s.is_some(), "arrived: {m:?}");
-    assert!(m.final_position_error_m < 0.003);
-    // Eq. (17): |x4| below sqrt(g^3/l) = 34.3.
-    assert!(r.max_abs_x4 < 34.3);
+    assert!(r.finite, "{kind} on {label}: non-finite force");
+    assert_eq!(
+        r.lost_ticks, 0,
+        "{kind} on {label}: the state left the funnels"
+    );
+    assert!(
+        m.transport_time_s.is_some(),
+        "{kind} on {label}: did not arrive: {m:?}"
+    );
+    assert!(m.final_position_error_m < 0.003, "{kind} on {label}: {m:?}");
+    // Eq. (17): |x4| below sqrt(g^3/l) = 34.3 m/s^3, so k_eta > 0 throughout.
+    assert!(
+        r.max_abs_x4 < 34.3,
+        "{kind} on {label}: max |x4| {}",
+        r.max_abs_x4
+    );
 }
 
 #[test]
-fn plus_variant_is_faster_than_the_paper_variant() {
-    let paper = run(ControllerKind::Adaptive, |_| {}, 0.4, 12.0).metrics;
-    let plus = run(ControllerKind::AdaptivePlus, |_| {}, 0.4, 12.0);
-    let m = plus.metrics;
+fn paper_variant_arrives_on_every_plant() {
+    for (label, edit) in plants() {
+        let r = run(ControllerKind::Adaptive, edit, 0.4, 12.0);
+        assert_arrives(ControllerKind::Adaptive, label, &r);
+    }
+}
+
+#[test]
+fn plus_variant_arrives_on_every_plant_and_faster_than_the_paper_variant() {
+    for (label, edit) in plants() {
+        let paper = run(ControllerKind::Adaptive, &edit, 0.4, 12.0).metrics;
+        let plus = run(ControllerKind::AdaptivePlus, &edit, 0.4, 12.0);
+        assert_arrives(ControllerKind::AdaptivePlus, label, &plus);
+        let (tp, tq) = (
+            paper.transport_time_s.expect("paper arrives"),
+            plus.metrics.transport_time_s.expect("plus arrives"),
+        );
+        assert!(tq < tp, "{label}: plus {tq} s, paper {tp} s");
+        // No force bursts: well below the force limit.
+        assert!(
+            plus.metrics.peak_force_n < 15.0,
+            "{label}: {:?}",
+            plus.metrics
+        );
+    }
+}
+
+#[test]
+fn plus_variant_survives_the_experiment_2_kick_and_the_paper_variant_does_not() {
+    let kick = |c: &mut Config| {
+        c.plant.disturbance = crane_plant::Disturbance::PayloadKick {
+            time_s: 4.0,
+            delta_omega_rad_per_s: 0.3,
+        }
+    };
+    let plus = run(ControllerKind::AdaptivePlus, kick, 0.4, 12.0);
+    assert_arrives(ControllerKind::AdaptivePlus, "kick at 4 s", &plus);
+    let paper = run(ControllerKind::Adaptive, kick, 0.4, 12.0);
     eprintln!(
-        "adaptive-plus: {m:?}, lost {}, max |x4| {}",
-        plus.lost_ticks, plus.max_abs_x4
+        "adaptive on kick: {:?}, lost {}",
+        paper.metrics, paper.lost_ticks
     );
-    assert!(plus.finite);
-    let (tp, tq) = (
-        paper.transport_time_s.expect("paper arrives"),
-        m.transport_time_s.expect("plus arrives"),
+    assert!(
+        paper.lost_ticks > 0,
+        "the kick takes the paper's law out of its funnels"
     );
-    assert!(tq < tp, "plus {tq} s, paper {tp} s");
-    assert!(m.final_position_error_m < 0.003);
-    assert!(plus.max_abs_x4 < 34.3);
+    assert!(paper.metrics.transport_time_s.is_none());
 }
