@@ -107,6 +107,10 @@ fn paper_variant_arrives_on_every_plant() {
 
 #[test]
 fn plus_variant_arrives_on_every_plant_and_faster_than_the_paper_variant() {
+    let nominal = run(ControllerKind::AdaptivePlus, |_| {}, 0.4, 12.0)
+        .metrics
+        .transport_time_s
+        .expect("nominal arrives");
     for (label, edit) in plants() {
         let paper = run(ControllerKind::Adaptive, &edit, 0.4, 12.0).metrics;
         let plus = run(ControllerKind::AdaptivePlus, &edit, 0.4, 12.0);
@@ -116,6 +120,14 @@ fn plus_variant_arrives_on_every_plant_and_faster_than_the_paper_variant() {
             plus.metrics.transport_time_s.expect("plus arrives"),
         );
         assert!(tq < tp, "{label}: plus {tq} s, paper {tp} s");
+        // The robustness bar: within 20 % of the nominal transport time across
+        // the +-30 % mass plants.
+        if label.starts_with('M') || label.starts_with("m_p") {
+            assert!(
+                (tq - nominal).abs() <= 0.2 * nominal,
+                "{label}: {tq} s against {nominal} s nominal"
+            );
+        }
         // No force bursts: well below the force limit.
         assert!(
             plus.metrics.peak_force_n < 15.0,
