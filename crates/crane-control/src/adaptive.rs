@@ -615,6 +615,17 @@ impl Controller for Adaptive {
 }
 
 impl Adaptive {
+    /// Filter `i` of (23) at the current tick for input `target = alpha_i / gamma_i`:
+    /// its output `alpha_{i,f}` and rate `(target - alpha_{i,f}) / epsilon_i`. A fresh
+    /// start in `Steady` mode first sets the output to the input (`y_i = 0`).
+    fn filter_output(&mut self, i: usize, target: f64, eps: f64) -> (f64, f64) {
+        if self.run.fresh && self.params.start.filters == FilterStart::Steady {
+            self.run.alpha_f[i] = target;
+        }
+        let out = self.run.alpha_f[i];
+        (out, (target - out) / eps)
+    }
+
     /// Filters (23), one period, exact for their input held over the period.
     fn advance_filters(&mut self, targets: [f64; 3], current: [f64; 3]) {
         let d = self.filter_decay;
@@ -670,34 +681,23 @@ impl Adaptive {
         let z1 = e1;
         let alpha1 = -k1 * z1 + lambda1 * z1;
         let target1 = alpha1 / gamma1;
-        if self.run.fresh && self.params.start.filters == FilterStart::Steady {
-            self.run.alpha_f[0] = target1;
-        }
-        let a1f = self.run.alpha_f[0];
-        let a1f_dot = (target1 - a1f) / eps1;
+        let (a1f, a1f_dot) = self.filter_output(0, target1, eps1);
         // Step 2, eq. (31).
         let z2 = e2 - a1f;
         // Cross terms: the paper's gamma_i, or the weighted omega_i² / gamma_i.
-        let cross = |i: usize, gamma: f64| match self.params.options.coupling_rad_per_s {
+        let coupling = self.params.options.coupling_rad_per_s;
+        let cross = |i: usize, gamma: f64| match coupling {
             Some(w) => w[i] * w[i] / gamma,
             None => gamma,
         };
         let alpha2 = -k2 * z2 - cross(0, gamma1) * z1 + a1f_dot - ref2;
         let target2 = alpha2 / gamma2;
-        if self.run.fresh && self.params.start.filters == FilterStart::Steady {
-            self.run.alpha_f[1] = target2;
-        }
-        let a2f = self.run.alpha_f[1];
-        let a2f_dot = (target2 - a2f) / eps2;
+        let (a2f, a2f_dot) = self.filter_output(1, target2, eps2);
         // Step 3.
         let z3 = e3 - a2f;
         let alpha3 = -k3 * z3 - cross(1, gamma2) * z2 + lambda2 * e3 + a2f_dot - ref3;
         let target3 = alpha3 / gamma3;
-        if self.run.fresh && self.params.start.filters == FilterStart::Steady {
-            self.run.alpha_f[2] = target3;
-        }
-        let a3f = self.run.alpha_f[2];
-        let a3f_dot = (target3 - a3f) / eps3;
+        let (a3f, a3f_dot) = self.filter_output(2, target3, eps3);
         // Step 4, eq. (35)-(37).
         let z4 = e4 - a3f;
         let (sin, cos) = m.theta_rad.sin_cos();
