@@ -154,6 +154,55 @@ impl MetricsAccumulator {
     }
 }
 
+/// The transient-performance envelope of the paper's eq. (15):
+/// `abs(x - x_d) <= (x0 - beta_x) e^{-alpha t} + beta_x` and
+/// `abs(theta) <= (theta0 - beta_theta) e^{-alpha t} + beta_theta`.
+///
+/// The paper's values are [`PerformanceEnvelope::PAPER`] (its `theta0 = 2` and
+/// `beta = 0.05` read in degrees, `beta` in metres for the position).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PerformanceEnvelope {
+    /// Convergence rate `alpha`.
+    pub alpha_per_s: f64,
+    /// `x0`, the bound at `t = 0`.
+    pub x0_m: f64,
+    /// `beta` for the position.
+    pub beta_x_m: f64,
+    /// `theta0`.
+    pub theta0_rad: f64,
+    /// `beta` for the angle.
+    pub beta_theta_rad: f64,
+}
+
+impl PerformanceEnvelope {
+    /// The paper's Section V values: alpha = 0.4 1/s, x0 = 0.4 m, beta = 0.05 (m),
+    /// theta0 = 2 deg, beta = 0.05 deg.
+    pub const PAPER: PerformanceEnvelope = PerformanceEnvelope {
+        alpha_per_s: 0.4,
+        x0_m: 0.4,
+        beta_x_m: 0.05,
+        theta0_rad: 2.0 * core::f64::consts::PI / 180.0,
+        beta_theta_rad: 0.05 * core::f64::consts::PI / 180.0,
+    };
+
+    /// The position bound at `t_s`.
+    pub fn x_bound_m(&self, t_s: f64) -> f64 {
+        (self.x0_m - self.beta_x_m) * (-self.alpha_per_s * t_s).exp() + self.beta_x_m
+    }
+
+    /// The angle bound at `t_s`.
+    pub fn theta_bound_rad(&self, t_s: f64) -> f64 {
+        (self.theta0_rad - self.beta_theta_rad) * (-self.alpha_per_s * t_s).exp()
+            + self.beta_theta_rad
+    }
+
+    /// `true` when the sample lies inside both bounds (false for NaN).
+    pub fn contains(&self, s: &MetricSample, target_m: f64) -> bool {
+        (s.x_m - target_m).abs() <= self.x_bound_m(s.t_s)
+            && s.theta_rad.abs() <= self.theta_bound_rad(s.t_s)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -193,6 +242,26 @@ mod tests {
         assert_eq!(m.transport_time_s, None);
         assert_eq!(m.residual_swing_rad, None);
         assert!((m.final_position_error_m - 0.1).abs() < 1e-12);
+    }
+
+    #[test]
+    fn envelope_bounds_decay_from_x0_to_beta() {
+        let e = PerformanceEnvelope::PAPER;
+        assert!((e.x_bound_m(0.0) - 0.4).abs() < 1e-15);
+        assert!((e.x_bound_m(100.0) - 0.05).abs() < 1e-12);
+        assert!((e.theta_bound_rad(0.0).to_degrees() - 2.0).abs() < 1e-12);
+        let inside = MetricSample {
+            t_s: 0.0,
+            x_m: 0.1,
+            theta_rad: 0.01,
+            force_n: 0.0,
+        };
+        assert!(e.contains(&inside, 0.4));
+        let nan = MetricSample {
+            theta_rad: f64::NAN,
+            ..inside
+        };
+        assert!(!e.contains(&nan, 0.4));
     }
 
     #[test]
