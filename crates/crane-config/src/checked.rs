@@ -7,7 +7,7 @@ use crane_control::{
     AnyController, FilterStart, ForceLimit, FrictionFeedForward, Limited, Lqr, LqrGain,
     MatchedAdaptation, PathSpec, Smc, SmcGains,
 };
-use crane_metrics::MetricsSpec;
+use crane_metrics::{MetricsSpec, PerformanceEnvelope};
 use crane_plant::transform::RopeGeometry;
 use crane_plant::{CraneParams, Disturbance, Friction, Plant, State};
 use crane_sensing::SensorSpec;
@@ -57,6 +57,8 @@ pub struct SimulationConfig {
 pub struct MetricsConfig {
     /// The thresholds of `crane-metrics`.
     pub spec: MetricsSpec,
+    /// The eq. (15) envelope drawn beside the runs.
+    pub envelope: PerformanceEnvelope,
 }
 
 /// Which control law runs.
@@ -728,13 +730,41 @@ pub(crate) fn validate(raw: &RawConfig, source_name: &str) -> Result<Config, Con
         adaptive,
         adaptive_plus,
     };
+    let rm = &raw.metrics;
     let metrics = MetricsConfig {
         spec: MetricsSpec {
             position_tolerance_m: c.f(
                 "metrics.position_tolerance_m",
-                raw.metrics.position_tolerance_m,
+                rm.position_tolerance_m,
                 TOLERANCE,
             ),
+        },
+        envelope: PerformanceEnvelope {
+            alpha_per_s: c.f(
+                "metrics.eq15_alpha_per_s",
+                rm.eq15_alpha_per_s,
+                closed(0.0, 100.0),
+            ),
+            x0_m: c.f("metrics.eq15_x0_m", rm.eq15_x0_m, open_closed(0.0, 1.0e3)),
+            beta_x_m: c.f(
+                "metrics.eq15_beta_x_m",
+                rm.eq15_beta_x_m,
+                open_closed(0.0, 1.0e3),
+            ),
+            theta0_rad: c
+                .f(
+                    "metrics.eq15_theta0_deg",
+                    rm.eq15_theta0_deg,
+                    open(0.0, 90.0),
+                )
+                .to_radians(),
+            beta_theta_rad: c
+                .f(
+                    "metrics.eq15_beta_theta_deg",
+                    rm.eq15_beta_theta_deg,
+                    open(0.0, 90.0),
+                )
+                .to_radians(),
         },
     };
     if !c.problems.is_empty() {

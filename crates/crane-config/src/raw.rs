@@ -206,4 +206,9 @@ pub struct RawSmc {
 #[allow(missing_docs)]
 pub struct RawMetrics {
     pub position_tolerance_m: f64,
+    pub eq15_alpha_per_s: f64,
+    pub eq15_x0_m: f64,
+    pub eq15_beta_x_m: f64,
+    pub eq15_theta0_deg: f64,
+    pub eq15_beta_theta_deg: f64,
 }

@@ -31,21 +31,6 @@ const DOC_END: &str = "<!-- compare:end -->";
 /// Longest trajectory kept per run for the plots; longer runs keep every n-th tick.
 const MAX_TRACE_POINTS: u64 = 200_000;
 
-/// Rate `alpha` of the prescribed-performance envelope of eq. (15), in 1/s: the
-/// paper's value (Sec. V, "the control parameters given for the exponential speed").
-/// The bound curves of Fig. 6-7 are `(x0 - beta) e^{-alpha t} + beta` and
-/// `(theta0 - beta) e^{-alpha t} + beta`. These are the paper's numbers, not ours;
-/// they may move into the configuration of the adaptive controller later.
-pub const PAPER_BOUND_ALPHA_PER_S: f64 = 0.4;
-/// Initial width `x0` of the position envelope of eq. (15), in metres (the paper's 0.4).
-pub const PAPER_BOUND_X0_M: f64 = 0.4;
-/// Final width `beta` of the position envelope of eq. (15), in metres (the paper's 0.05).
-pub const PAPER_BOUND_BETA_X_M: f64 = 0.05;
-/// Initial width `theta0` of the swing envelope of eq. (15), in degrees (the paper's 2).
-pub const PAPER_BOUND_THETA0_DEG: f64 = 2.0;
-/// Final width `beta` of the swing envelope of eq. (15), in degrees (the paper's 0.05).
-pub const PAPER_BOUND_BETA_THETA_DEG: f64 = 0.05;
-
 /// The envelope `(start - floor) e^{-rate t} + floor` of eq. (15) for one signal.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Envelope {
@@ -57,18 +42,23 @@ pub struct Envelope {
     pub rate_per_s: f64,
 }
 
-/// The paper's envelopes, position in metres and swing in degrees.
-pub const PAPER_X_ENVELOPE: Envelope = Envelope {
-    start: PAPER_BOUND_X0_M,
-    floor: PAPER_BOUND_BETA_X_M,
-    rate_per_s: PAPER_BOUND_ALPHA_PER_S,
-};
-/// See [`PAPER_X_ENVELOPE`].
-pub const PAPER_THETA_ENVELOPE: Envelope = Envelope {
-    start: PAPER_BOUND_THETA0_DEG,
-    floor: PAPER_BOUND_BETA_THETA_DEG,
-    rate_per_s: PAPER_BOUND_ALPHA_PER_S,
-};
+/// The eq. (15) envelopes of the configuration (`[metrics] eq15_*`, the paper's values
+/// by default): position in metres, swing in degrees.
+fn envelopes(c: &Config) -> (Envelope, Envelope) {
+    let e = c.metrics.envelope;
+    (
+        Envelope {
+            start: e.x0_m,
+            floor: e.beta_x_m,
+            rate_per_s: e.alpha_per_s,
+        },
+        Envelope {
+            start: e.theta0_rad.to_degrees(),
+            floor: e.beta_theta_rad.to_degrees(),
+            rate_per_s: e.alpha_per_s,
+        },
+    )
+}
 
 /// One controller of the paper and what the paper reports for it.
 #[derive(Debug)]
@@ -746,11 +736,11 @@ fn plot_experiment(dir: &Path, r: &ExperimentRuns) -> Result<Vec<PathBuf>, PlotE
             ("xi", xi_figure(r)),
             (
                 "bound-x",
-                bound_figure(r, BoundOf::Position, PAPER_X_ENVELOPE),
+                bound_figure(r, BoundOf::Position, envelopes(&r.config).0),
             ),
             (
                 "bound-theta",
-                bound_figure(r, BoundOf::Swing, PAPER_THETA_ENVELOPE),
+                bound_figure(r, BoundOf::Swing, envelopes(&r.config).1),
             ),
         ] {
             let w = figure.write(&stem(dir, r.experiment, what))?;
