@@ -455,6 +455,26 @@ impl Checker {
         v
     }
 
+    /// The performance function and funnels of either adaptive table at `at`;
+    /// `kappa = [kappa0, kappa_inf, rate]` with the first two already checked.
+    fn funnels(
+        &mut self,
+        at: &str,
+        kappa: [f64; 3],
+        s1: [f64; 2],
+        s2: [f64; 2],
+        x4_fraction: f64,
+    ) -> AdaptiveFunnels {
+        AdaptiveFunnels {
+            kappa0: kappa[0],
+            kappa_inf: kappa[1],
+            kappa_rate_per_s: self.f(&format!("{at}.kappa_rate_per_s"), kappa[2], LEAKAGE),
+            s1: self.array(&format!("{at}.s1"), s1, FUNNEL),
+            s2: self.array(&format!("{at}.s2"), s2, FUNNEL),
+            x4_fraction: self.f(&format!("{at}.x4_fraction"), x4_fraction, FRACTION),
+        }
+    }
+
     fn adaptive(&mut self, a: &RawAdaptive, rope: RopeGeometry) -> AdaptiveParams {
         const AT: &str = "control.adaptive";
         let filters = match a.filter_start.as_str() {
@@ -488,18 +508,13 @@ impl Checker {
                 filter_eps_s: self.array(&format!("{AT}.filter_eps_s"), a.filter_eps_s, FILTER_EPS),
                 chi_rate_per_s: self.f(&format!("{AT}.chi_rate_per_s"), a.chi_rate_per_s, LEAKAGE),
             },
-            funnels: AdaptiveFunnels {
-                kappa0,
-                kappa_inf,
-                kappa_rate_per_s: self.f(
-                    &format!("{AT}.kappa_rate_per_s"),
-                    a.kappa_rate_per_s,
-                    LEAKAGE,
-                ),
-                s1: self.array(&format!("{AT}.s1"), a.s1, FUNNEL),
-                s2: self.array(&format!("{AT}.s2"), a.s2, FUNNEL),
-                x4_fraction: self.f(&format!("{AT}.x4_fraction"), a.x4_fraction, FRACTION),
-            },
+            funnels: self.funnels(
+                AT,
+                [kappa0, kappa_inf, a.kappa_rate_per_s],
+                a.s1,
+                a.s2,
+                a.x4_fraction,
+            ),
             start: AdaptiveStart {
                 theta_hat: self.f(&format!("{AT}.theta_hat0"), a.theta_hat0, ESTIMATE),
                 d_hat: self.f(&format!("{AT}.d_hat0"), a.d_hat0, ESTIMATE),
@@ -534,18 +549,14 @@ impl Checker {
                 filter_eps_s: self.array(&format!("{AT}.filter_eps_s"), a.filter_eps_s, FILTER_EPS),
                 ..AdaptiveGains::PAPER
             },
-            funnels: AdaptiveFunnels {
-                kappa0: kappa_inf,
-                kappa_inf,
-                kappa_rate_per_s: self.f(
-                    &format!("{AT}.kappa_rate_per_s"),
-                    a.kappa_rate_per_s,
-                    LEAKAGE,
-                ),
-                s1: self.array(&format!("{AT}.s1"), a.s1, FUNNEL),
-                s2: self.array(&format!("{AT}.s2"), a.s2, FUNNEL),
-                x4_fraction: self.f(&format!("{AT}.x4_fraction"), a.x4_fraction, FRACTION),
-            },
+            // kappa0 is fitted at each move start; the configured value is its floor.
+            funnels: self.funnels(
+                AT,
+                [kappa_inf, kappa_inf, a.kappa_rate_per_s],
+                a.s1,
+                a.s2,
+                a.x4_fraction,
+            ),
             start: AdaptiveStart {
                 theta_hat: 0.0,
                 d_hat: 0.0,
