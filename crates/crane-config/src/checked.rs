@@ -1,6 +1,9 @@
 //! Validation of the raw file into checked types.
 
-use crate::raw::{RawAdaptive, RawAdaptivePlus, RawConfig, RawCrane, RawDisturbance, RawFriction};
+use crate::raw::{
+    RawAdaptive, RawAdaptivePlus, RawConfig, RawCrane, RawDisturbance, RawFriction, RawRealtime,
+    RawRuntime,
+};
 use crate::{ConfigError, FieldError};
 use crane_control::{
     Adaptive, AdaptiveFunnels, AdaptiveGains, AdaptiveOptions, AdaptiveParams, AdaptiveStart,
@@ -27,6 +30,8 @@ pub struct Config {
     pub control: ControlConfig,
     /// How moves are scored.
     pub metrics: MetricsConfig,
+    /// The processes, channels and tick.
+    pub runtime: RuntimeConfig,
     /// Where it came from (for error messages of later stages).
     pub source_name: String,
     pub(crate) raw: RawConfig,
@@ -59,6 +64,73 @@ pub struct MetricsConfig {
     pub spec: MetricsSpec,
     /// The eq. (15) envelope drawn beside the runs.
     pub envelope: PerformanceEnvelope,
+}
+
+/// `[runtime]`: the processes, their channels and their tick (docs/realtime.md).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RuntimeConfig {
+    /// iceoryx2 service names are `<service_prefix>/<channel>`: two rigs (or two tests)
+    /// on one machine use different prefixes. 1 to 64 characters of `A-Z a-z 0-9 _ -`,
+    /// segments separated by `/`.
+    pub service_prefix: String,
+    /// The I/O process applies `command[j]` at tick `k` only if `k - j <` this, `1..=1000`;
+    /// otherwise it holds zero force and counts a missed command.
+    pub staleness_ticks: u32,
+    /// Real time: how long after its deadline the I/O process waits for the answers of
+    /// its tick before it applies the latest fresh command, microseconds, `10..=950`.
+    pub command_budget_us: u32,
+    /// Lockstep: how long the simulator waits for an answer before counting a miss,
+    /// milliseconds, `1..=60000`.
+    pub lockstep_timeout_ms: u32,
+    /// How the controller wakes for a new sensor sample.
+    pub controller_wake: WakeMode,
+    /// Poll mode: the controller reads the sensor channel this long after each tick
+    /// deadline, microseconds, `0..=900`.
+    pub poll_offset_us: u32,
+    /// The I/O process (`crane-sim`, `crane-gts400`).
+    pub io: ProcessRealtime,
+    /// `crane-controller`.
+    pub controller: ProcessRealtime,
+    /// `crane-supervisor`.
+    pub supervisor: ProcessRealtime,
+}
+
+/// How `crane-controller` learns that a new sensor sample is there.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum WakeMode {
+    /// Block on the iceoryx2 event the I/O process sends after each sample.
+    Event,
+    /// Its own absolute 1 ms schedule, `poll_offset_us` behind the I/O process's, reading
+    /// whatever sample is there.
+    Poll,
+}
+
+impl WakeMode {
+    /// The name used in the config.
+    pub fn name(self) -> &'static str {
+        match self {
+            WakeMode::Event => "event",
+            WakeMode::Poll => "poll",
+        }
+    }
+}
+
+/// How a process's tick thread is scheduled.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ProcessRealtime {
+    /// SCHED_FIFO priority, `1..=99`.
+    pub priority: u8,
+    /// Refuse to start without SCHED_FIFO and locked memory (otherwise: warn and run as
+    /// SCHED_OTHER).
+    pub require_realtime: bool,
+    /// mlockall(MCL_CURRENT | MCL_FUTURE).
+    pub lock_memory: bool,
+    /// Stack pre-faulted at start-up, KiB, `0..=65536`.
+    pub prefault_stack_kib: u32,
+    /// Hold /dev/cpu_dma_latency at 0 while running.
+    pub pm_qos: bool,
+    /// Pin the tick thread to this CPU (none: any CPU).
+    pub cpu: Option<u32>,
 }
 
 /// Which control law runs.
@@ -331,6 +403,63 @@ impl Checker {
             value,
             allowed: allowed.to_string(),
         });
+    }
+
+    fn runtime(&mut self, r: &RawRuntime) -> RuntimeConfig {
+        if !valid_prefix(&r.service_prefix) {
+            self.other(
+                "runtime.service_prefix",
+                format!("{:?}", r.service_prefix),
+                "1 to 64 characters of A-Z a-z 0-9 _ -, segments separated by /",
+            );
+        }
+        let controller_wake = match r.controller_wake.as_str() {
+            "event" => WakeMode::Event,
+            "poll" => WakeMode::Poll,
+            other => {
+                self.other(
+                    "runtime.controller_wake",
+                    format!("{other:?}"),
+                    "\"event\" or \"poll\"",
+                );
+                WakeMode::Event
+            }
+        };
+        RuntimeConfig {
+            service_prefix: r.service_prefix.clone(),
+            staleness_ticks: self.int("runtime.staleness_ticks", r.staleness_ticks, 1, 1000) as u32,
+            command_budget_us: self.int("runtime.command_budget_us", r.command_budget_us, 10, 950)
+                as u32,
+            lockstep_timeout_ms: self.int(
+                "runtime.lockstep_timeout_ms",
+                r.lockstep_timeout_ms,
+                1,
+                60_000,
+            ) as u32,
+            controller_wake,
+            poll_offset_us: self.int("runtime.poll_offset_us", r.poll_offset_us, 0, 900) as u32,
+            io: self.realtime("runtime.io", &r.io),
+            controller: self.realtime("runtime.controller", &r.controller),
+            supervisor: self.realtime("runtime.supervisor", &r.supervisor),
+        }
+    }
+
+    fn realtime(&mut self, at: &str, r: &RawRealtime) -> ProcessRealtime {
+        ProcessRealtime {
+            priority: self.int(&format!("{at}.priority"), r.priority, 1, 99) as u8,
+            require_realtime: r.require_realtime,
+            lock_memory: r.lock_memory,
+            prefault_stack_kib: self.int(
+                &format!("{at}.prefault_stack_kib"),
+                r.prefault_stack_kib,
+                0,
+                65_536,
+            ) as u32,
+            pm_qos: r.pm_qos,
+            cpu: r
+                .cpu
+                .map(|cpu| self.int(&format!("{at}.cpu"), cpu, 0, 1023) as u32),
+        }
     }
 
     fn crane(&mut self, at: &str, c: &RawCrane) -> CraneParams {
@@ -778,6 +907,7 @@ pub(crate) fn validate(raw: &RawConfig, source_name: &str) -> Result<Config, Con
                 .to_radians(),
         },
     };
+    let runtime = c.runtime(&raw.runtime);
     if !c.problems.is_empty() {
         return Err(ConfigError::Invalid {
             source_name: source_name.to_string(),
@@ -790,7 +920,19 @@ pub(crate) fn validate(raw: &RawConfig, source_name: &str) -> Result<Config, Con
         sensors,
         control,
         metrics,
+        runtime,
         source_name: source_name.to_string(),
         raw: raw.clone(),
     })
+}
+
+/// `A-Z a-z 0-9 _ -` segments separated by single `/`, 1 to 64 characters in all.
+fn valid_prefix(p: &str) -> bool {
+    (1..=64).contains(&p.len())
+        && p.split('/').all(|seg| {
+            !seg.is_empty()
+                && seg
+                    .bytes()
+                    .all(|b| b.is_ascii_alphanumeric() || b == b'_' || b == b'-')
+        })
 }

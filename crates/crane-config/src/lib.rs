@@ -31,7 +31,8 @@ mod layer;
 pub mod raw;
 
 pub use checked::{
-    Config, ControlConfig, ControllerKind, MetricsConfig, PlantConfig, SimulationConfig,
+    Config, ControlConfig, ControllerKind, MetricsConfig, PlantConfig, ProcessRealtime,
+    RuntimeConfig, SimulationConfig, WakeMode,
 };
 
 use std::fmt;

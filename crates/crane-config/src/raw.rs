@@ -15,6 +15,7 @@ pub struct RawConfig {
     pub sensors: RawSensors,
     pub control: RawControl,
     pub metrics: RawMetrics,
+    pub runtime: RawRuntime,
 }
 
 /// Rigid-body parameters of a crane (the plant, or the controller's model of it).
@@ -211,4 +212,35 @@ pub struct RawMetrics {
     pub eq15_beta_x_m: f64,
     pub eq15_theta0_deg: f64,
     pub eq15_beta_theta_deg: f64,
+}
+
+/// `[runtime]`: the processes, their channels and their tick.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct RawRuntime {
+    pub service_prefix: String,
+    pub staleness_ticks: i64,
+    pub command_budget_us: i64,
+    pub lockstep_timeout_ms: i64,
+    pub controller_wake: String,
+    pub poll_offset_us: i64,
+    pub io: RawRealtime,
+    pub controller: RawRealtime,
+    pub supervisor: RawRealtime,
+}
+
+/// `[runtime.io]`, `[runtime.controller]`, `[runtime.supervisor]`: how a process's tick
+/// thread is scheduled.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct RawRealtime {
+    pub priority: i64,
+    pub require_realtime: bool,
+    pub lock_memory: bool,
+    pub prefault_stack_kib: i64,
+    pub pm_qos: bool,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cpu: Option<i64>,
 }

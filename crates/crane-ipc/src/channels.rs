@@ -1,0 +1,585 @@
+//! The iceoryx2 services of one rig, opened with one set of settings.
+//!
+//! Every process opens its services through [`Rig`], so all of them ask for the same
+//! quality of service (iceoryx2 treats the settings of an existing service as minimum
+//! requirements; a process asking for more is refused). The settings, and why:
+//!
+//! | channel | publishers | subscribers | max buffer | history | overflow |
+//! |---|---|---|---|---|---|
+//! | `sensor` | 1 | 8 | 2048 | 0 | overwrite oldest |
+//! | `command` | 1 | 8 | 2048 | 0 | overwrite oldest |
+//! | `supervisor` | 1 | 8 | 2048 | 0 | overwrite oldest |
+//! | `setpoint` | 8 | 8 | 16 | 1 | overwrite oldest |
+//! | `request` | 8 | 8 | 16 | 0 | overwrite oldest |
+//! | `status` | 8 | 8 | 64 | 0 | overwrite oldest |
+//!
+//! - **A slow subscriber never stalls the loop**: safe overflow is on everywhere, so a
+//!   publisher writing into a full subscriber buffer overwrites that subscriber's oldest
+//!   sample instead of waiting (iceoryx2's `RetryUntilDelivered` would block the tick).
+//!   The subscriber sees the loss as a gap in `seq`.
+//! - **No half-written sample is ever read**: a sample is written into a loaned slot
+//!   that no subscriber can see, and published by handing over its offset in one step;
+//!   readers only ever get whole, sent samples.
+//! - **One publisher** on `sensor`, `command` and `supervisor`: exactly one I/O process,
+//!   one controller, one supervisor per rig. A second simulator is refused when it asks
+//!   for the `sensor` publisher ([`IpcError::AlreadyPublished`]).
+//! - **Buffers of 2048** (2 s at 1 kHz) are the most a subscriber may ask for: the
+//!   logger asks for all of it, to ride out a disk stall; the controller and the
+//!   supervisor ask for 2 and read the newest sample.
+//! - **History 1 on `setpoint`**: a controller restarted mid-run gets the target of a
+//!   still-running `cranectl run` or `cranectl move --hold`.
+//! - The events `sensor-ready` (the I/O process wakes the controller and supervisor)
+//!   and `answer` (they wake the I/O process) carry no data; the channels do.
+//!
+//! Service names are `<prefix>/<channel>`: tests and two rigs on one machine use
+//! different prefixes and never share a channel.
+
+use crate::samples::{
+    CommandSample, RequestSample, SensorSample, SetpointSample, StatusSample, SupervisorSample,
+};
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::port::{LoanError, ReceiveError, SendError};
+use iceoryx2::node::NodeView;
+use iceoryx2::prelude::*;
+use iceoryx2::service::port_factory::event::PortFactory as EventFactory;
+use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFactory;
+use std::fmt::Debug;
+use std::time::Duration;
+
+/// The iceoryx2 service variant every crane process uses (inter-process, single-threaded
+/// ports: each port is used by one thread only).
+pub type Ipc = ipc::Service;
+
+/// A publisher of `T`.
+pub type Pub<T> = Publisher<Ipc, T, ()>;
+/// A subscriber of `T`.
+pub type Sub<T> = Subscriber<Ipc, T, ()>;
+
+/// Settings of one publish-subscribe channel.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ChannelSpec {
+    /// The last segment of the service name.
+    pub name: &'static str,
+    /// Publishers allowed at once.
+    pub max_publishers: usize,
+    /// Subscribers allowed at once.
+    pub max_subscribers: usize,
+    /// The largest buffer a subscriber may ask for.
+    pub max_buffer: usize,
+    /// Samples a late subscriber may get from before it connected.
+    pub history: usize,
+}
+
+/// The largest subscriber buffer on the per-tick channels (2 s at 1 kHz).
+pub const TICK_BUFFER: usize = 2048;
+
+/// `sensor`.
+pub const SENSOR: ChannelSpec = tick_channel("sensor");
+/// `command`.
+pub const COMMAND: ChannelSpec = tick_channel("command");
+/// `supervisor`.
+pub const SUPERVISOR: ChannelSpec = tick_channel("supervisor");
+/// `setpoint`.
+pub const SETPOINT: ChannelSpec = ChannelSpec {
+    name: "setpoint",
+    max_publishers: 8,
+    max_subscribers: 8,
+    max_buffer: 16,
+    history: 1,
+};
+/// `request`.
+pub const REQUEST: ChannelSpec = ChannelSpec {
+    name: "request",
+    max_publishers: 8,
+    max_subscribers: 8,
+    max_buffer: 16,
+    history: 0,
+};
+/// `status`.
+pub const STATUS: ChannelSpec = ChannelSpec {
+    name: "status",
+    max_publishers: 8,
+    max_subscribers: 8,
+    max_buffer: 64,
+    history: 0,
+};
+
+const fn tick_channel(name: &'static str) -> ChannelSpec {
+    ChannelSpec {
+        name,
+        max_publishers: 1,
+        max_subscribers: 8,
+        max_buffer: TICK_BUFFER,
+        history: 0,
+    }
+}
+
+/// Event `sensor-ready`: a new sensor sample is there.
+pub const SENSOR_READY: &str = "sensor-ready";
+/// Event `answer`: a command or verdict is there.
+pub const ANSWER: &str = "answer";
+
+/// What can go wrong opening or using the channels.
+#[derive(Debug, thiserror::Error)]
+pub enum IpcError {
+    /// The service prefix does not make a valid iceoryx2 service name.
+    #[error("service name {name:?} is not valid: {reason}")]
+    Name {
+        /// The name.
+        name: String,
+        /// Why.
+        reason: String,
+    },
+    /// The iceoryx2 node could not be created.
+    #[error(
+        "cannot create the iceoryx2 node {node:?}: {reason} (is /tmp/iceoryx2 writable? `cranectl doctor` checks)"
+    )]
+    Node {
+        /// The node name.
+        node: String,
+        /// Why.
+        reason: String,
+    },
+    /// A service could not be opened or created.
+    #[error("cannot open the iceoryx2 service {service:?}: {reason}")]
+    Service {
+        /// The service name.
+        service: String,
+        /// Why.
+        reason: String,
+    },
+    /// A port could not be created.
+    #[error("cannot create a {port} on {service:?}: {reason}")]
+    Port {
+        /// "publisher", "subscriber", ...
+        port: &'static str,
+        /// The service name.
+        service: String,
+        /// Why.
+        reason: String,
+    },
+    /// The single publisher of a channel is already taken by a live process.
+    #[error(
+        "{service:?} already has its publisher: {holder}. Only one may run per rig: stop it first, or give this one another runtime.service_prefix"
+    )]
+    AlreadyPublished {
+        /// The service name.
+        service: String,
+        /// Who holds it (process name and pid when known).
+        holder: String,
+    },
+}
+
+/// A failure on the per-tick path: which channel and what; `Copy`, no allocation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+pub enum PortError {
+    /// No sample slot could be loaned.
+    #[error("{0}: cannot loan a sample: {1:?}")]
+    Loan(&'static str, LoanError),
+    /// A sample could not be sent.
+    #[error("{0}: cannot send: {1:?}")]
+    Send(&'static str, SendError),
+    /// Samples could not be received.
+    #[error("{0}: cannot receive: {1:?}")]
+    Receive(&'static str, ReceiveError),
+    /// An event could not be sent or waited for.
+    #[error("{0}: event failed")]
+    Event(&'static str),
+}
+
+/// One publish-subscribe channel of a rig.
+pub struct Channel<T: Debug + ZeroCopySend + 'static> {
+    spec: ChannelSpec,
+    service_name: String,
+    factory: PubSubFactory<Ipc, T, ()>,
+}
+
+impl<T: Debug + Copy + ZeroCopySend + 'static> Channel<T> {
+    /// The full service name.
+    pub fn service_name(&self) -> &str {
+        &self.service_name
+    }
+
+    /// The channel's settings.
+    pub fn spec(&self) -> ChannelSpec {
+        self.spec
+    }
+
+    /// A publisher; for single-publisher channels, refused while another live process
+    /// holds it.
+    pub fn publisher(&self, rig: &Rig) -> Result<Pub<T>, IpcError> {
+        match self.factory.publisher_builder().create() {
+            Ok(p) => Ok(p),
+            Err(e) => {
+                let too_many = format!("{e:?}").contains("ExceedsMaxSupportedPublishers");
+                if too_many && self.spec.max_publishers == 1 {
+                    Err(IpcError::AlreadyPublished {
+                        service: self.service_name.clone(),
+                        holder: rig.publisher_holder(&self.factory),
+                    })
+                } else {
+                    Err(IpcError::Port {
+                        port: "publisher",
+                        service: self.service_name.clone(),
+                        reason: format!("{e:?}"),
+                    })
+                }
+            }
+        }
+    }
+
+    /// A subscriber keeping up to `buffer` samples (1 to the channel's maximum), with
+    /// the channel's history if it has one.
+    pub fn subscriber(&self, buffer: usize) -> Result<Sub<T>, IpcError> {
+        let buffer = buffer.clamp(1, self.spec.max_buffer);
+        self.factory
+            .subscriber_builder()
+            .buffer_size(buffer)
+            .create()
+            .map_err(|e| IpcError::Port {
+                port: "subscriber",
+                service: self.service_name.clone(),
+                reason: format!("{e:?}"),
+            })
+    }
+
+    /// Publishers connected now.
+    pub fn publishers(&self) -> usize {
+        self.factory.dynamic_config().number_of_publishers()
+    }
+
+    /// Subscribers connected now.
+    pub fn subscribers(&self) -> usize {
+        self.factory.dynamic_config().number_of_subscribers()
+    }
+}
+
+/// One event service of a rig.
+pub struct Event {
+    service_name: String,
+    factory: EventFactory<Ipc>,
+}
+
+impl Event {
+    /// A notifier.
+    pub fn notifier(&self) -> Result<Notifier<Ipc>, IpcError> {
+        self.factory
+            .notifier_builder()
+            .create()
+            .map_err(|e| IpcError::Port {
+                port: "notifier",
+                service: self.service_name.clone(),
+                reason: format!("{e:?}"),
+            })
+    }
+
+    /// A listener.
+    pub fn listener(&self) -> Result<Listener<Ipc>, IpcError> {
+        self.factory
+            .listener_builder()
+            .create()
+            .map_err(|e| IpcError::Port {
+                port: "listener",
+                service: self.service_name.clone(),
+                reason: format!("{e:?}"),
+            })
+    }
+}
+
+/// Publish one sample (loaned, written, sent: subscribers never see it half-written).
+#[inline]
+pub fn send<T: Debug + Copy + ZeroCopySend + 'static>(
+    channel: &'static str,
+    publisher: &Pub<T>,
+    value: T,
+) -> Result<(), PortError> {
+    let slot = publisher
+        .loan_uninit()
+        .map_err(|e| PortError::Loan(channel, e))?;
+    slot.write_payload(value)
+        .send()
+        .map(|_| ())
+        .map_err(|e| PortError::Send(channel, e))
+}
+
+/// Receive every waiting sample, calling `each` on each in order; returns how many.
+#[inline]
+pub fn drain<T: Debug + Copy + ZeroCopySend + 'static>(
+    channel: &'static str,
+    subscriber: &Sub<T>,
+    mut each: impl FnMut(T),
+) -> Result<usize, PortError> {
+    let mut n = 0;
+    loop {
+        match subscriber.receive() {
+            Ok(Some(sample)) => {
+                each(*sample);
+                n += 1;
+            }
+            Ok(None) => return Ok(n),
+            Err(e) => return Err(PortError::Receive(channel, e)),
+        }
+    }
+}
+
+/// Wake every listener of an event.
+#[inline]
+pub fn notify(channel: &'static str, notifier: &Notifier<Ipc>) -> Result<(), PortError> {
+    notifier
+        .notify()
+        .map(|_| ())
+        .map_err(|_| PortError::Event(channel))
+}
+
+/// Wait up to `timeout` for an event (returns at once if one is pending); `true` if one
+/// came. All pending notifications are consumed.
+#[inline]
+pub fn wait(
+    channel: &'static str,
+    listener: &Listener<Ipc>,
+    timeout: Duration,
+) -> Result<bool, PortError> {
+    let mut woke = false;
+    listener
+        .timed_wait(|_| woke = true, timeout)
+        .map_err(|_| PortError::Event(channel))?;
+    Ok(woke)
+}
+
+/// Consume pending notifications without waiting.
+#[inline]
+pub fn clear(channel: &'static str, listener: &Listener<Ipc>) -> Result<(), PortError> {
+    listener
+        .try_wait(|_| {})
+        .map(|_| ())
+        .map_err(|_| PortError::Event(channel))
+}
+
+/// A process's handle on the services of one rig (one service prefix).
+pub struct Rig {
+    node: Node<Ipc>,
+    prefix: String,
+}
+
+/// What a process left behind when it died, as found and removed at start-up.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Cleanup {
+    /// Dead nodes whose resources were removed.
+    pub removed: u64,
+    /// Dead nodes that could not be removed (permissions, or being removed by another).
+    pub failed: u64,
+}
+
+impl Rig {
+    /// Join the rig `prefix` as `process` (the node is named `process@prefix`), first
+    /// removing what dead processes left behind, so a process killed with SIGKILL does
+    /// not block its replacement. iceoryx2's own signal handling is off: the processes
+    /// handle SIGINT/SIGTERM themselves.
+    pub fn open(prefix: &str, process: &str) -> Result<(Rig, Cleanup), IpcError> {
+        let node_name = format!("{process}@{prefix}");
+        let name = NodeName::new(&node_name).map_err(|e| IpcError::Name {
+            name: node_name.clone(),
+            reason: format!("{e:?}"),
+        })?;
+        let node = NodeBuilder::new()
+            .name(&name)
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<Ipc>()
+            .map_err(|e| IpcError::Node {
+                node: node_name.clone(),
+                reason: format!("{e:?}"),
+            })?;
+        let state = node.try_cleanup_dead_nodes();
+        let cleanup = Cleanup {
+            removed: state.cleanups,
+            failed: state.failed_cleanups,
+        };
+        Ok((
+            Rig {
+                node,
+                prefix: prefix.to_string(),
+            },
+            cleanup,
+        ))
+    }
+
+    /// The service prefix.
+    pub fn prefix(&self) -> &str {
+        &self.prefix
+    }
+
+    /// The iceoryx2 node.
+    pub fn node(&self) -> &Node<Ipc> {
+        &self.node
+    }
+
+    /// Full service name of a channel.
+    pub fn service_name(&self, channel: &str) -> String {
+        format!("{}/{channel}", self.prefix)
+    }
+
+    fn channel<T: Debug + Copy + ZeroCopySend + 'static>(
+        &self,
+        spec: ChannelSpec,
+    ) -> Result<Channel<T>, IpcError> {
+        let service_name = self.service_name(spec.name);
+        let name = ServiceName::new(&service_name).map_err(|e| IpcError::Name {
+            name: service_name.clone(),
+            reason: format!("{e:?}"),
+        })?;
+        // Two processes starting at once may both try to create the service; the loser
+        // sees it half-created for a moment. Retry briefly before giving up.
+        let mut last = String::new();
+        for _ in 0..50 {
+            match self
+                .node
+                .service_builder(&name)
+                .publish_subscribe::<T>()
+                .enable_safe_overflow(true)
+                .max_publishers(spec.max_publishers)
+                .max_subscribers(spec.max_subscribers)
+                .subscriber_max_buffer_size(spec.max_buffer)
+                .subscriber_max_borrowed_samples(2)
+                .history_size(spec.history)
+                .max_nodes(32)
+                .open_or_create()
+            {
+                Ok(factory) => {
+                    return Ok(Channel {
+                        spec,
+                        service_name,
+                        factory,
+                    });
+                }
+                Err(e) => {
+                    last = format!("{e:?}");
+                    std::thread::sleep(Duration::from_millis(10));
+                }
+            }
+        }
+        Err(IpcError::Service {
+            service: service_name,
+            reason: last,
+        })
+    }
+
+    fn event(&self, channel: &str) -> Result<Event, IpcError> {
+        let service_name = self.service_name(channel);
+        let name = ServiceName::new(&service_name).map_err(|e| IpcError::Name {
+            name: service_name.clone(),
+            reason: format!("{e:?}"),
+        })?;
+        let mut last = String::new();
+        for _ in 0..50 {
+            match self
+                .node
+                .service_builder(&name)
+                .event()
+                .max_notifiers(8)
+                .max_listeners(8)
+                .max_nodes(32)
+                .disable_notifier_created_event()
+                .disable_notifier_dropped_event()
+                .disable_notifier_dead_event()
+                .open_or_create()
+            {
+                Ok(factory) => {
+                    return Ok(Event {
+                        service_name,
+                        factory,
+                    });
+                }
+                Err(e) => {
+                    last = format!("{e:?}");
+                    std::thread::sleep(Duration::from_millis(10));
+                }
+            }
+        }
+        Err(IpcError::Service {
+            service: service_name,
+            reason: last,
+        })
+    }
+
+    /// `sensor`.
+    pub fn sensor(&self) -> Result<Channel<SensorSample>, IpcError> {
+        self.channel(SENSOR)
+    }
+    /// `command`.
+    pub fn command(&self) -> Result<Channel<CommandSample>, IpcError> {
+        self.channel(COMMAND)
+    }
+    /// `supervisor`.
+    pub fn supervisor(&self) -> Result<Channel<SupervisorSample>, IpcError> {
+        self.channel(SUPERVISOR)
+    }
+    /// `setpoint`.
+    pub fn setpoint(&self) -> Result<Channel<SetpointSample>, IpcError> {
+        self.channel(SETPOINT)
+    }
+    /// `request`.
+    pub fn request(&self) -> Result<Channel<RequestSample>, IpcError> {
+        self.channel(REQUEST)
+    }
+    /// `status`.
+    pub fn status(&self) -> Result<Channel<StatusSample>, IpcError> {
+        self.channel(STATUS)
+    }
+    /// Event `sensor-ready`.
+    pub fn sensor_ready(&self) -> Result<Event, IpcError> {
+        self.event(SENSOR_READY)
+    }
+    /// Event `answer`.
+    pub fn answer(&self) -> Result<Event, IpcError> {
+        self.event(ANSWER)
+    }
+
+    /// Who holds the publisher of a channel: "crane-sim@prefix (pid 1234)".
+    fn publisher_holder<T: Debug + ZeroCopySend + 'static>(
+        &self,
+        factory: &PubSubFactory<Ipc, T, ()>,
+    ) -> String {
+        let mut owners = Vec::new();
+        factory.dynamic_config().list_publishers(|p| {
+            owners.push(p.node_id);
+            CallbackProgression::Continue
+        });
+        let mut found = Vec::new();
+        let _ = Node::<Ipc>::list(self.node.config(), |state| {
+            if let NodeState::Alive(view) = &state
+                && owners.contains(view.id())
+                && let Some(d) = view.details()
+            {
+                found.push(format!("{} (pid {})", d.name(), d.process_id().value()));
+            }
+            CallbackProgression::Continue
+        });
+        if found.is_empty() {
+            "another process".to_string()
+        } else {
+            found.join(", ")
+        }
+    }
+
+    /// The crane processes alive on this rig now: `(process name, pid)`.
+    pub fn alive_processes(&self) -> Vec<(String, i32)> {
+        let suffix = format!("@{}", self.prefix);
+        let mut out = Vec::new();
+        let _ = Node::<Ipc>::list(self.node.config(), |state| {
+            if let NodeState::Alive(view) = &state
+                && let Some(d) = view.details()
+            {
+                let name = d.name().as_str().to_string();
+                if let Some(process) = name.strip_suffix(&suffix) {
+                    out.push((process.to_string(), d.process_id().value()));
+                }
+            }
+            CallbackProgression::Continue
+        });
+        out.sort();
+        out
+    }
+}

@@ -1,0 +1,126 @@
+//! The channels over real iceoryx2, in one process (the system tests in the root
+//! package cover separate processes).
+
+use crane_ipc::{IpcError, Rig, SensorSample, SetpointSample, drain, notify, send, wait};
+use std::time::Duration;
+
+fn prefix(test: &str) -> String {
+    format!("test-ipc-{}-{test}", std::process::id())
+}
+
+#[test]
+fn a_sample_arrives_whole_and_in_order() {
+    let (rig, _) = Rig::open(&prefix("order"), "test").unwrap();
+    let sensor = rig.sensor().unwrap();
+    let publisher = sensor.publisher(&rig).unwrap();
+    let subscriber = sensor.subscriber(16).unwrap();
+    for seq in 0..10 {
+        let s = SensorSample {
+            seq,
+            x_m: seq as f64 * 0.5,
+            truth: [1.0, 2.0, 3.0, seq as f64],
+            ..SensorSample::default()
+        };
+        send("sensor", &publisher, s).unwrap();
+    }
+    let mut got = Vec::new();
+    let n = drain("sensor", &subscriber, |s| got.push(s)).unwrap();
+    assert_eq!(n, 10);
+    for (i, s) in got.iter().enumerate() {
+        assert_eq!(s.seq, i as u64);
+        assert_eq!(s.x_m, i as f64 * 0.5);
+        assert_eq!(s.truth, [1.0, 2.0, 3.0, i as f64]);
+    }
+}
+
+#[test]
+fn a_full_subscriber_loses_its_oldest_samples_and_never_blocks_the_publisher() {
+    let (rig, _) = Rig::open(&prefix("overflow"), "test").unwrap();
+    let sensor = rig.sensor().unwrap();
+    let publisher = sensor.publisher(&rig).unwrap();
+    let slow = sensor.subscriber(2).unwrap();
+    for seq in 0..100 {
+        let s = SensorSample {
+            seq,
+            ..SensorSample::default()
+        };
+        send("sensor", &publisher, s).unwrap();
+    }
+    let mut got = Vec::new();
+    drain("sensor", &slow, |s| got.push(s.seq)).unwrap();
+    assert_eq!(got, vec![98, 99], "the newest two survive");
+}
+
+#[test]
+fn a_second_publisher_on_a_single_publisher_channel_is_refused_by_name() {
+    let p = prefix("second");
+    let (rig, _) = Rig::open(&p, "first").unwrap();
+    let sensor = rig.sensor().unwrap();
+    let _first = sensor.publisher(&rig).unwrap();
+    let (rig2, _) = Rig::open(&p, "second").unwrap();
+    let sensor2 = rig2.sensor().unwrap();
+    let err = match sensor2.publisher(&rig2) {
+        Ok(_) => panic!("a second sensor publisher was allowed"),
+        Err(e) => e,
+    };
+    assert!(matches!(err, IpcError::AlreadyPublished { .. }), "{err:?}");
+    let msg = err.to_string();
+    assert!(msg.contains(&format!("{p}/sensor")), "{msg}");
+    assert!(
+        msg.contains(&format!("first@{p} (pid {})", std::process::id())),
+        "{msg}"
+    );
+}
+
+#[test]
+fn an_event_wakes_a_listener_and_a_timeout_returns_false() {
+    let (rig, _) = Rig::open(&prefix("event"), "test").unwrap();
+    let ready = rig.sensor_ready().unwrap();
+    let notifier = ready.notifier().unwrap();
+    let listener = ready.listener().unwrap();
+    assert!(!wait("sensor-ready", &listener, Duration::from_millis(5)).unwrap());
+    notify("sensor-ready", &notifier).unwrap();
+    assert!(wait("sensor-ready", &listener, Duration::from_secs(5)).unwrap());
+}
+
+#[test]
+fn a_late_setpoint_subscriber_gets_the_last_target() {
+    let (rig, _) = Rig::open(&prefix("history"), "test").unwrap();
+    let setpoint = rig.setpoint().unwrap();
+    let publisher = setpoint.publisher(&rig).unwrap();
+    for (seq, target_m) in [(0, 0.1), (1, 0.4)] {
+        send(
+            "setpoint",
+            &publisher,
+            SetpointSample {
+                seq,
+                stamp_ns: 0,
+                target_m,
+            },
+        )
+        .unwrap();
+    }
+    let late = setpoint.subscriber(4).unwrap();
+    // History is delivered when the publisher next updates its connections.
+    send(
+        "setpoint",
+        &publisher,
+        SetpointSample {
+            seq: 2,
+            stamp_ns: 0,
+            target_m: 0.4,
+        },
+    )
+    .unwrap();
+    let mut got = Vec::new();
+    drain("setpoint", &late, |s| got.push(s.seq)).unwrap();
+    assert_eq!(got, vec![1, 2], "the last target before it connected, then the new one");
+}
+
+#[test]
+fn processes_on_a_prefix_are_listed_by_name() {
+    let p = prefix("list");
+    let (rig, _) = Rig::open(&p, "crane-sim").unwrap();
+    let alive = rig.alive_processes();
+    assert_eq!(alive, vec![("crane-sim".to_string(), std::process::id() as i32)]);
+}
