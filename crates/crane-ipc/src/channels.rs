@@ -37,16 +37,20 @@
 use crate::samples::{
     CommandSample, RequestSample, SensorSample, SetpointSample, StatusSample, SupervisorSample,
 };
+use iceoryx2::node::NodeView;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::port::{LoanError, ReceiveError, SendError};
-use iceoryx2::node::NodeView;
 use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::event::PortFactory as EventFactory;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFactory;
+use nix::errno::Errno;
+use nix::poll::{PollFd, PollFlags, ppoll};
+use nix::sys::time::TimeSpec;
 use std::fmt::Debug;
+use std::os::fd::BorrowedFd;
 use std::time::Duration;
 
 /// The iceoryx2 service variant every crane process uses (inter-process, single-threaded
@@ -336,15 +340,34 @@ pub fn notify(channel: &'static str, notifier: &Notifier<Ipc>) -> Result<(), Por
 
 /// Wait up to `timeout` for an event (returns at once if one is pending); `true` if one
 /// came. All pending notifications are consumed.
+///
+/// The timeout is kept to the microsecond: the wait is a `ppoll` on the listener's
+/// socket, whose timeout is an hrtimer. iceoryx2's own `timed_wait` sets `SO_RCVTIMEO`,
+/// which the kernel counts in jiffies (1 to 4 ms), and its WaitSet rounds to whole
+/// milliseconds: either would turn a 0.5 ms budget inside a 1 ms tick into several ms.
 #[inline]
 pub fn wait(
     channel: &'static str,
     listener: &Listener<Ipc>,
     timeout: Duration,
 ) -> Result<bool, PortError> {
+    // SAFETY: the descriptor belongs to `listener`, which is borrowed for this whole
+    // call and never closes or replaces its descriptor while it lives; the raw value is
+    // only wrapped in a `BorrowedFd` bound to that borrow, never stored or closed.
+    #[allow(unsafe_code)]
+    let fd = unsafe { BorrowedFd::borrow_raw(listener.file_descriptor().native_handle()) };
+    let mut fds = [PollFd::new(fd, PollFlags::POLLIN)];
+    let ready = match ppoll(&mut fds, Some(TimeSpec::from_duration(timeout)), None) {
+        Ok(n) => n > 0,
+        Err(Errno::EINTR) => false,
+        Err(_) => return Err(PortError::Event(channel)),
+    };
+    if !ready {
+        return Ok(false);
+    }
     let mut woke = false;
     listener
-        .timed_wait(|_| woke = true, timeout)
+        .try_wait(|_| woke = true)
         .map_err(|_| PortError::Event(channel))?;
     Ok(woke)
 }

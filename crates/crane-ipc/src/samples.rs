@@ -27,6 +27,9 @@ pub mod sensor_flags {
     pub const FORCE_HELD_ZERO: u32 = 1 << 5;
     /// The I/O process runs in lockstep (simulation) rather than on the wall clock.
     pub const LOCKSTEP: u32 = 1 << 6;
+    /// The closing sample of a run: the state after the last tick and that tick's
+    /// force; no command is waited for.
+    pub const FINAL: u32 = 1 << 7;
 }
 
 /// Bits of [`CommandSample::flags`].
@@ -40,6 +43,9 @@ pub mod command_flags {
     /// The controller has no set-point from an operator yet and holds its first position.
     pub const HOLDING: u32 = 1 << 3;
 }
+
+/// [`SensorSample::applied_command_seq`] when no command was applied.
+pub const NO_COMMAND: u64 = u64::MAX;
 
 /// `sensor`: what the I/O process measured at tick `seq`. Published every tick.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
@@ -66,6 +72,9 @@ pub struct SensorSample {
     pub angle_counts: i64,
     /// The force applied over the previous tick (`seq - 1`), N.
     pub applied_force_n: f64,
+    /// The `seq` of the command whose force that was ([`NO_COMMAND`] if zero force was
+    /// held for want of a fresh command).
+    pub applied_command_seq: u64,
     /// Simulation only (flag `TRUTH_VALID`): the true `(x, x_dot, theta, theta_dot)`.
     pub truth: [f64; 4],
     /// [`sensor_flags`].
@@ -202,9 +211,7 @@ pub mod process_kind {
 }
 
 /// Percentiles of a timing distribution, ns.
-#[derive(
-    Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend, Serialize, Deserialize,
-)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend, Serialize, Deserialize)]
 #[type_name("crane_rt::Percentiles.v1")]
 #[repr(C)]
 pub struct PercentilesNs {
@@ -261,7 +268,7 @@ pub struct StatusSample {
 }
 
 // A layout change must bump the `.vN` of the type name: these fail to compile first.
-const _: () = assert!(size_of::<SensorSample>() == 120);
+const _: () = assert!(size_of::<SensorSample>() == 128);
 const _: () = assert!(size_of::<CommandSample>() == 152);
 const _: () = assert!(size_of::<SupervisorSample>() == 48);
 const _: () = assert!(size_of::<SetpointSample>() == 24);

@@ -114,7 +114,11 @@ fn a_late_setpoint_subscriber_gets_the_last_target() {
     .unwrap();
     let mut got = Vec::new();
     drain("setpoint", &late, |s| got.push(s.seq)).unwrap();
-    assert_eq!(got, vec![1, 2], "the last target before it connected, then the new one");
+    assert_eq!(
+        got,
+        vec![1, 2],
+        "the last target before it connected, then the new one"
+    );
 }
 
 #[test]
@@ -122,5 +126,8 @@ fn processes_on_a_prefix_are_listed_by_name() {
     let p = prefix("list");
     let (rig, _) = Rig::open(&p, "crane-sim").unwrap();
     let alive = rig.alive_processes();
-    assert_eq!(alive, vec![("crane-sim".to_string(), std::process::id() as i32)]);
+    assert_eq!(
+        alive,
+        vec![("crane-sim".to_string(), std::process::id() as i32)]
+    );
 }

@@ -115,6 +115,19 @@ pub struct TickRecord {
     pub disturbance_n: f64,
 }
 
+impl TickRecord {
+    /// What the metrics score of this tick: the true state and the applied force. Every
+    /// run, offline or over the processes, is scored through this one function.
+    pub fn metric_sample(&self) -> MetricSample {
+        MetricSample {
+            t_s: self.t_s,
+            x_m: self.truth.x_m,
+            theta_rad: self.truth.theta_rad,
+            force_n: self.command.force_n,
+        }
+    }
+}
+
 /// Run `ticks` control periods of the closed loop from the crane's current state,
 /// calling `observe` once per tick, and score the run on the true state.
 ///
@@ -134,20 +147,16 @@ pub fn run_closed_loop(
         let truth = crane.state();
         let measurement = crane.sample();
         let command = controller.step(&measurement.estimate, &setpoint);
-        metrics.push(&MetricSample {
-            t_s,
-            x_m: truth.x_m,
-            theta_rad: truth.theta_rad,
-            force_n: command.force_n,
-        });
-        observe(&TickRecord {
+        let record = TickRecord {
             tick: crane.tick(),
             t_s,
             truth,
             measurement,
             command,
             disturbance_n: crane.plant().disturbance.force_n(t_s),
-        });
+        };
+        metrics.push(&record.metric_sample());
+        observe(&record);
         crane.advance(command.force_n);
     }
     metrics.finish()

@@ -36,6 +36,37 @@ pub enum Command {
     ///
     /// Example: cranectl compare --plot figures --update-doc docs/results.md
     Compare(CompareArgs),
+    /// Start the simulated rig as separate processes over iceoryx2 and make one move.
+    ///
+    /// Starts crane-sim and crane-controller as child processes on a fresh service
+    /// prefix, sends the target as a set-point, lets the move run for --duration
+    /// seconds, stops everything cleanly and prints the metrics of `cranectl sim` plus
+    /// the timing of the tick (lateness, sensor-to-command latency, overruns, missed
+    /// commands). --mode lockstep runs the same processes as fast as they answer,
+    /// deterministically: the same run as `cranectl sim`, sample for sample.
+    ///
+    /// Example: cranectl run --controller adaptive-plus --target 0.4
+    Run(RigArgs),
+    /// Run the simulated rig in real time and print the timing distributions.
+    ///
+    /// Tick lateness, controller compute time and sensor-to-command latency (p50,
+    /// p99, p99.9, max) and the scheduling policy each process obtained. Compare with
+    /// cyclictest on the same machine (docs/realtime.md).
+    ///
+    /// Example: cranectl bench --duration 30 --json
+    Bench(RigArgs),
+    /// Send a new target position to a running rig.
+    ///
+    /// Example: cranectl move 0.2
+    Move(MoveArgs),
+    /// Show which crane processes are running on a service prefix, and their last samples.
+    Status(StatusArgs),
+    /// Check that this machine can run the real-time processes, each line "ok" or a fix.
+    ///
+    /// Kernel preemption model, SCHED_FIFO and mlockall rights, real-time throttling,
+    /// CPU frequency governor, isolated CPUs, PM QoS, and the iceoryx2 state
+    /// directories (writable, no stale resources of dead processes).
+    Doctor(DoctorArgs),
     /// Show or check a configuration.
     Config {
         #[command(subcommand)]
@@ -147,4 +178,82 @@ pub struct CompareArgs {
     /// tables and links to the figures; needs --plot.
     #[arg(long, value_name = "FILE", requires = "plot")]
     pub update_doc: Option<PathBuf>,
+}
+
+/// How `run` and `bench` start the simulated rig.
+#[derive(Debug, Args)]
+pub struct RigArgs {
+    #[command(flatten)]
+    pub run: RunArgs,
+    /// Control law (default: control.controller in the config).
+    #[arg(long, value_enum)]
+    pub controller: Option<ControllerArg>,
+    /// real-time: the simulator owns the 1 ms clock; lockstep: it advances as soon as
+    /// the controller has answered, as fast as the processes go (deterministic).
+    #[arg(long, value_enum, default_value_t = ModeArg::Realtime)]
+    pub mode: ModeArg,
+    /// iceoryx2 service prefix (default: runtime.service_prefix in the config). Only one
+    /// rig runs per prefix.
+    #[arg(long, value_name = "NAME")]
+    pub prefix: Option<String>,
+    /// Write the trajectory, one row per tick, to this CSV file (the columns of
+    /// `cranectl sim --csv`).
+    #[arg(long, value_name = "FILE")]
+    pub csv: Option<PathBuf>,
+    /// Directory holding the crane-sim and crane-controller binaries (default: the
+    /// directory of this cranectl).
+    #[arg(long, value_name = "DIR")]
+    pub bin_dir: Option<PathBuf>,
+    /// Print the result as one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ModeArg {
+    Realtime,
+    Lockstep,
+}
+
+#[derive(Debug, Args)]
+pub struct MoveArgs {
+    /// Target trolley position in metres.
+    #[arg(value_name = "METRES", allow_negative_numbers = true)]
+    pub target: f64,
+    #[command(flatten)]
+    pub rig: RigSelect,
+}
+
+#[derive(Debug, Args)]
+pub struct StatusArgs {
+    #[command(flatten)]
+    pub rig: RigSelect,
+    /// Print the status as one JSON object.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Which running rig a command talks to.
+#[derive(Debug, Args)]
+pub struct RigSelect {
+    /// Configuration file (default: the built-in config/sim.toml); its
+    /// runtime.service_prefix names the rig.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// iceoryx2 service prefix (default: runtime.service_prefix in the config).
+    #[arg(long, value_name = "NAME")]
+    pub prefix: Option<String>,
+}
+
+#[derive(Debug, Args)]
+pub struct DoctorArgs {
+    /// Configuration file whose [runtime] priorities are checked (default: built in).
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// Remove the iceoryx2 resources left by dead processes.
+    #[arg(long)]
+    pub clean: bool,
+    /// Print the checks as one JSON object.
+    #[arg(long)]
+    pub json: bool,
 }

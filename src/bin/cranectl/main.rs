@@ -6,9 +6,13 @@
 
 mod cli;
 mod compare;
+mod doctor;
 mod moves;
+mod operate;
 mod report;
+mod rig;
 mod sim;
+mod trajectory;
 
 use clap::Parser;
 use cli::{Cli, Command, ConfigCommand};
@@ -36,6 +40,7 @@ impl From<ConfigError> for Failure {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    crane_node::process::quiet_iceoryx2();
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(Failure::Input(msg)) => {
@@ -66,6 +71,17 @@ fn run(cli: Cli) -> Result<(), Failure> {
             let config = load(args.run.config.as_deref())?;
             compare::run(&config, &args)
         }
+        Command::Doctor(args) => doctor::run(&args),
+        Command::Run(args) => {
+            let config = load(args.run.config.as_deref())?;
+            rig::run(&config, &args)
+        }
+        Command::Bench(args) => {
+            let config = load(args.run.config.as_deref())?;
+            rig::bench(&config, &args)
+        }
+        Command::Move(args) => operate::move_to(&args),
+        Command::Status(args) => operate::status(&args),
         Command::Config { command } => match command {
             ConfigCommand::Show { config } => {
                 let config = load(config.as_deref())?;

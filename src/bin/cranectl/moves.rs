@@ -5,6 +5,7 @@
 //! with the same configuration give identical metrics.
 
 use crate::Failure;
+use crate::cli::{ControllerArg, OnOff};
 use crane_config::Config;
 use crane_control::Setpoint;
 use crane_metrics::Metrics;
@@ -26,6 +27,33 @@ pub fn control_layer(key: &str, value: toml::Value) -> toml::Table {
     let mut t = toml::Table::new();
     t.insert("control".into(), toml::Value::Table(control));
     t
+}
+
+/// The command-line values common to the commands that make a move, each as a one-key
+/// layer over the configuration, so they pass the same checks as the file and an error
+/// names the flag.
+pub fn overrides(
+    controller: Option<ControllerArg>,
+    target: Option<f64>,
+    friction_ff: Option<OnOff>,
+) -> Vec<(&'static str, toml::Table)> {
+    let mut out = Vec::new();
+    if let Some(c) = controller {
+        out.push((
+            "--controller",
+            control_layer("controller", c.config_name().into()),
+        ));
+    }
+    if let Some(t) = target {
+        out.push(("--target", control_layer("target_m", t.into())));
+    }
+    if let Some(ff) = friction_ff {
+        out.push((
+            "--friction-ff",
+            control_layer("friction_feedforward", (ff == OnOff::On).into()),
+        ));
+    }
+    out
 }
 
 /// `config` with each layer laid over it in turn and checked again; an error names the

@@ -1,0 +1,208 @@
+//! The controller process loop: wake on a new sensor sample, run the configured law
+//! (wrapped in its force limit), publish `command[seq]`, wake the I/O process.
+//!
+//! Two ways to wake (config `runtime.controller_wake`, measured in docs/realtime.md):
+//! - `event`: block on the `sensor-ready` event the I/O process sends after each sample;
+//! - `poll`: an own absolute schedule on the I/O process's tick grid, `poll_offset_us`
+//!   behind it, reading whatever sample is there.
+//!
+//! Until an operator sends a set-point the law holds the trolley where the first sample
+//! found it. Each sample's `seq` is checked: samples it never saw are counted.
+
+use crate::common::{
+    Counters, NodeError, ProcessReport, Requests, join, realtime_config, requests, scheduling,
+    status_sample,
+};
+use crane_config::{Config, WakeMode};
+use crane_control::Setpoint;
+use crane_ipc::{
+    CommandSample, RequestSample, SensorSample, command_flags, drain, notify, process_kind, send,
+    wait,
+};
+use crane_plant::State;
+use crane_tick::{Shutdown, Ticker, TimingStats, enter_realtime, monotonic_ns};
+use std::time::Duration;
+
+/// How long one wait for a sample lasts before the loop looks at the shutdown flag.
+const IDLE_WAIT: Duration = Duration::from_millis(50);
+
+/// Run the controller of `config` until stopped (SIGINT/SIGTERM or a `stop` request).
+pub fn run_controller(config: &Config, shutdown: &Shutdown) -> Result<ProcessReport, NodeError> {
+    let rt = &config.runtime;
+    let process = process_kind::name(process_kind::CONTROLLER);
+    let mut law = config
+        .control
+        .build(&config.source_name)
+        .map_err(|e| NodeError::Config(e.to_string()))?;
+    let (rig, cleanup) = join(&rt.service_prefix, process)?;
+    let command_pub = rig.command()?.publisher(&rig)?;
+    let sensor_sub = rig.sensor()?.subscriber(4)?;
+    let ready = rig.sensor_ready()?.listener()?;
+    let answer = rig.answer()?.notifier()?;
+    let setpoint_sub = rig.setpoint()?.subscriber(16)?;
+    let request_sub = rig.request()?.subscriber(16)?;
+    let status_pub = rig.status()?.publisher(&rig)?;
+
+    let guard = enter_realtime(process, &realtime_config(&rt.controller))?;
+    let (policy_now, sched) = scheduling(Some(guard.grant()));
+    tracing::info!(
+        prefix = rt.service_prefix,
+        controller = config.control.kind.name(),
+        wake = rt.controller_wake.name(),
+        scheduling = sched,
+        "{process} running"
+    );
+
+    let period_ns = (config.control.period_s * 1e9).round() as u64;
+    let offset_ns = u64::from(rt.poll_offset_us) * 1000;
+    let mut ticker: Option<Ticker> = None;
+    let mut stats = TimingStats::new();
+    let mut steps: u64 = 0;
+    let mut lost: u64 = 0;
+    let mut last_seq: Option<u64> = None;
+    let mut target: Option<f64> = None;
+    let mut hold_at: Option<f64> = None;
+
+    while !shutdown.requested() {
+        // Wake.
+        match rt.controller_wake {
+            WakeMode::Event => {
+                if !wait("sensor-ready", &ready, IDLE_WAIT)? {
+                    if handle_requests(&request_sub, &status_pub, policy_now, steps, &stats, lost)?
+                    {
+                        break;
+                    }
+                    continue;
+                }
+            }
+            WakeMode::Poll => match ticker.as_mut() {
+                Some(t) => {
+                    t.wait();
+                }
+                None => {
+                    // Learn the I/O process's grid from its first sample.
+                    if !wait("sensor-ready", &ready, IDLE_WAIT)? {
+                        continue;
+                    }
+                }
+            },
+        }
+        let woke_ns = monotonic_ns();
+
+        // The newest sample; anything older that was waiting is skipped (and counted).
+        let mut newest: Option<SensorSample> = None;
+        drain("sensor", &sensor_sub, |s| newest = Some(s))?;
+        let Some(sample) = newest else { continue };
+        if last_seq.is_some_and(|l| sample.seq <= l) {
+            continue; // poll mode: no new sample this period
+        }
+        if let Some(l) = last_seq {
+            lost += sample.seq - l - 1;
+        }
+        last_seq = Some(sample.seq);
+        if rt.controller_wake == WakeMode::Poll && ticker.is_none() && sample.deadline_ns > 0 {
+            let mut first = sample.deadline_ns + offset_ns;
+            while first <= woke_ns {
+                first += period_ns;
+            }
+            ticker = Some(Ticker::new(period_ns, first));
+        }
+        if sample.flags & crane_ipc::sensor_flags::FINAL != 0 {
+            continue; // the I/O process is closing: it waits for no answer
+        }
+
+        drain("setpoint", &setpoint_sub, |s| target = Some(s.target_m))?;
+        let holding = target.is_none();
+        let x_d = target.unwrap_or_else(|| *hold_at.get_or_insert(sample.x_m));
+        let measured = State {
+            x_m: sample.x_m,
+            v_m_per_s: sample.v_m_per_s,
+            theta_rad: sample.theta_rad,
+            omega_rad_per_s: sample.omega_rad_per_s,
+        };
+        let t0 = monotonic_ns();
+        let c = law.step(&measured, &Setpoint { target_m: x_d });
+        let t1 = monotonic_ns();
+        let d = &c.diagnostics;
+        let mut flags = 0;
+        if c.saturated {
+            flags |= command_flags::SATURATED;
+        }
+        if c.non_finite {
+            flags |= command_flags::NON_FINITE;
+        }
+        if d.envelope_lost {
+            flags |= command_flags::ENVELOPE_LOST;
+        }
+        if holding {
+            flags |= command_flags::HOLDING;
+        }
+        let compute_ns = t1 - t0;
+        send(
+            "command",
+            &command_pub,
+            CommandSample {
+                seq: sample.seq,
+                stamp_ns: monotonic_ns(),
+                sensor_stamp_ns: sample.stamp_ns,
+                force_n: c.force_n,
+                raw_force_n: c.raw_force_n,
+                target_m: x_d,
+                feedforward_n: d.feedforward_n,
+                sliding_surface: d.sliding_surface,
+                errors: d.errors,
+                estimates: d.estimates,
+                performance_bound: d.performance_bound,
+                compute_ns: u32::try_from(compute_ns).unwrap_or(u32::MAX),
+                flags,
+            },
+        )?;
+        notify("answer", &answer)?;
+        steps += 1;
+        stats
+            .lateness
+            .record_ns(woke_ns.saturating_sub(sample.stamp_ns));
+        stats.compute.record_ns(compute_ns);
+        if handle_requests(&request_sub, &status_pub, policy_now, steps, &stats, lost)? {
+            break;
+        }
+    }
+    let overruns = ticker.as_ref().map_or(0, Ticker::overruns);
+    Ok(ProcessReport {
+        process: process.to_string(),
+        scheduling: sched,
+        policy: policy_now,
+        ticks: steps,
+        overruns,
+        missed: lost,
+        waiting: 0,
+        rejected: 0,
+        cleaned_up: cleanup.removed,
+        timing: stats.summary(),
+    })
+}
+
+/// Operator requests for the controller; `true` on `stop`.
+fn handle_requests(
+    request_sub: &crane_ipc::Sub<RequestSample>,
+    status: &crane_ipc::Pub<crane_ipc::StatusSample>,
+    policy_now: crane_tick::SchedPolicy,
+    steps: u64,
+    stats: &TimingStats,
+    lost: u64,
+) -> Result<bool, NodeError> {
+    let Requests { stop, report, .. } = requests(request_sub, process_kind::CONTROLLER)?;
+    if report {
+        let counters = Counters {
+            ticks: steps,
+            overruns: 0,
+            missed: lost,
+        };
+        send(
+            "status",
+            status,
+            status_sample(process_kind::CONTROLLER, policy_now, counters, stats),
+        )?;
+    }
+    Ok(stop)
+}

@@ -1,0 +1,21 @@
+//! The loops of the crane-rt processes, as library code the thin binaries call.
+//!
+//! - [`io`]: the I/O process (owns the tick; the simulated crane or the board behind
+//!   the [`IoDevice`] trait), with the actuator's fail-safe rule in [`gate`].
+//! - [`controller`]: the controller process.
+//!
+//! Everything here talks to the other processes only through `crane-ipc` channels and
+//! keeps time only through `crane-tick`.
+
+pub mod common;
+pub mod controller;
+pub mod device;
+pub mod gate;
+pub mod io;
+pub mod process;
+
+pub use common::{NodeError, ProcessReport};
+pub use controller::run_controller;
+pub use device::{IoDevice, Reading, SimDevice};
+pub use gate::{CommandGate, Decision};
+pub use io::{IoOptions, Mode, run_io};

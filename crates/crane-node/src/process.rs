@@ -1,0 +1,80 @@
+//! What the thin process binaries share: command-line flags, logging, configuration,
+//! exit codes.
+
+use crane_config::Config;
+use crane_tick::Shutdown;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Flags every crane process takes.
+#[derive(Debug, Clone, clap::Args)]
+pub struct CommonArgs {
+    /// Configuration file (default: the built-in config/sim.toml).
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// iceoryx2 service prefix (default: runtime.service_prefix in the config).
+    #[arg(long, value_name = "NAME")]
+    pub prefix: Option<String>,
+}
+
+/// Log to stderr through `tracing` (level from `RUST_LOG`, default `info`). Under
+/// systemd stderr goes to the journal.
+pub fn init_logging() {
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .with_target(false)
+        .try_init();
+    quiet_iceoryx2();
+}
+
+/// iceoryx2 warns on every start that it found no config file and uses its defaults,
+/// which are what the crane processes want; only its errors are worth the log.
+pub fn quiet_iceoryx2() {
+    iceoryx2::prelude::set_log_level(iceoryx2::prelude::LogLevel::Error);
+}
+
+/// The configuration named by the flags, with `--prefix` laid over it (checked like
+/// the file: an error names the flag, the value and the allowed form).
+pub fn load_config(args: &CommonArgs) -> Result<Config, String> {
+    let config = match &args.config {
+        Some(p) => Config::load(p).map_err(|e| e.to_string())?,
+        None => Config::default_sim(),
+    };
+    match &args.prefix {
+        None => Ok(config),
+        Some(prefix) => {
+            let mut runtime = toml::Table::new();
+            runtime.insert("service_prefix".into(), prefix.clone().into());
+            let mut layer = toml::Table::new();
+            layer.insert("runtime".into(), toml::Value::Table(runtime));
+            config
+                .with_overrides(layer, "--prefix")
+                .map_err(|e| e.to_string())
+        }
+    }
+}
+
+/// Start a process: logging, configuration, SIGINT/SIGTERM handling (installed before
+/// any real-time set-up, so the handler's thread stays SCHED_OTHER). On failure, the
+/// exit code to return (2 for bad input, 1 otherwise).
+pub fn start(process: &str, args: &CommonArgs) -> Result<(Config, Shutdown), ExitCode> {
+    init_logging();
+    let config = load_config(args).map_err(|e| bad_input(process, &e))?;
+    let shutdown = Shutdown::install().map_err(|e| failed(process, &e.to_string()))?;
+    Ok((config, shutdown))
+}
+
+/// Exit code 2: bad input (configuration, flags).
+pub fn bad_input(process: &str, message: &str) -> ExitCode {
+    eprintln!("{process}: error: {message}");
+    ExitCode::from(2)
+}
+
+/// Exit code 1: the process could not do its work.
+pub fn failed(process: &str, message: &str) -> ExitCode {
+    eprintln!("{process}: error: {message}");
+    ExitCode::from(1)
+}

@@ -1,0 +1,39 @@
+//! `crane-controller`: the configured control law as a process.
+//!
+//! Wakes on each new sensor sample, publishes `command[seq]`, follows the `setpoint`
+//! channel. Prints one JSON line with its counters and timing on stdout when it stops.
+
+use clap::Parser;
+use crane_node::process::{CommonArgs, bad_input, failed, start};
+use crane_node::{NodeError, run_controller};
+use std::process::ExitCode;
+
+/// The controller process of a crane-rt rig (the law in control.controller).
+#[derive(Debug, Parser)]
+#[command(name = "crane-controller", version)]
+struct Args {
+    #[command(flatten)]
+    common: CommonArgs,
+}
+
+const NAME: &str = "crane-controller";
+
+fn main() -> ExitCode {
+    let args = Args::parse();
+    let (config, shutdown) = match start(NAME, &args.common) {
+        Ok(started) => started,
+        Err(code) => return code,
+    };
+    match run_controller(&config, &shutdown) {
+        Ok(report) => {
+            println!("{}", report.to_json_line());
+            tracing::info!(steps = report.ticks, lost = report.missed, "stopped");
+            ExitCode::SUCCESS
+        }
+        Err(
+            e @ (NodeError::Config(_)
+            | NodeError::Realtime(crane_tick::RealtimeError::InvalidConfig { .. })),
+        ) => bad_input(NAME, &e.to_string()),
+        Err(e) => failed(NAME, &e.to_string()),
+    }
+}

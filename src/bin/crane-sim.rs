@@ -1,0 +1,70 @@
+//! `crane-sim`: the simulated plant as the I/O process.
+//!
+//! Owns the 1 ms tick (real time) or advances as soon as the controller has answered
+//! (lockstep), publishes `sensor[k]`, applies `command[k]` under the fail-safe rule.
+//! Prints one JSON line with its counters and timing on stdout when it stops.
+
+use clap::{Parser, ValueEnum};
+use crane_node::process::{CommonArgs, bad_input, failed, start};
+use crane_node::{IoOptions, Mode, NodeError, SimDevice, run_io};
+use crane_simulator::SimulatedCrane;
+use std::process::ExitCode;
+
+/// The simulated crane as the I/O process of a crane-rt rig.
+#[derive(Debug, Parser)]
+#[command(name = "crane-sim", version)]
+struct Args {
+    #[command(flatten)]
+    common: CommonArgs,
+    /// real-time: own the 1 ms clock; lockstep: wait for a start request, then advance
+    /// as soon as each tick's command is in.
+    #[arg(long, value_enum, default_value_t = ModeArg::Realtime)]
+    mode: ModeArg,
+    /// Stop after this many ticks (default: run until SIGINT/SIGTERM or a stop request).
+    #[arg(long, value_name = "N")]
+    ticks: Option<u64>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum ModeArg {
+    Realtime,
+    Lockstep,
+}
+
+const NAME: &str = "crane-sim";
+
+fn main() -> ExitCode {
+    let args = Args::parse();
+    let (config, shutdown) = match start(NAME, &args.common) {
+        Ok(started) => started,
+        Err(code) => return code,
+    };
+    let mut device = SimDevice::new(SimulatedCrane::new(
+        config.plant_model(),
+        config.plant.initial,
+        &config.sensors,
+    ));
+    let opts = IoOptions {
+        mode: match args.mode {
+            ModeArg::Realtime => Mode::Realtime,
+            ModeArg::Lockstep => Mode::Lockstep,
+        },
+        ticks: args.ticks,
+    };
+    match run_io(&mut device, &config, opts, &shutdown) {
+        Ok(report) => {
+            println!("{}", report.to_json_line());
+            tracing::info!(
+                ticks = report.ticks,
+                overruns = report.overruns,
+                missed = report.missed,
+                "stopped"
+            );
+            ExitCode::SUCCESS
+        }
+        Err(e @ NodeError::Realtime(crane_tick::RealtimeError::InvalidConfig { .. })) => {
+            bad_input(NAME, &e.to_string())
+        }
+        Err(e) => failed(NAME, &e.to_string()),
+    }
+}

@@ -1,0 +1,267 @@
+//! `cranectl move` and `cranectl status`: talking to a running rig.
+
+use crate::Failure;
+use crate::cli::{MoveArgs, RigSelect, StatusArgs};
+use crane_config::Config;
+use crane_ipc::{
+    CommandSample, Rig, SensorSample, SetpointSample, StatusSample, drain, policy, process_kind,
+    request_kind, send,
+};
+use crane_tick::{DisplayNs, monotonic_ns};
+use serde::Serialize;
+use std::time::{Duration, Instant};
+
+/// How long `status` listens for samples and answers.
+const LISTEN: Duration = Duration::from_millis(300);
+/// How long `move` waits for the controller to take the target.
+const ACK_TIMEOUT: Duration = Duration::from_secs(5);
+
+fn prefix(rig: &RigSelect) -> Result<String, Failure> {
+    let config = crate::load(rig.config.as_deref())?;
+    let prefix = rig
+        .prefix
+        .clone()
+        .unwrap_or_else(|| config.runtime.service_prefix.clone());
+    // Checked as the configuration checks it.
+    let mut runtime = toml::Table::new();
+    runtime.insert("service_prefix".into(), prefix.clone().into());
+    let mut layer = toml::Table::new();
+    layer.insert("runtime".into(), toml::Value::Table(runtime));
+    let _: Config = config.with_overrides(layer, "--prefix")?;
+    Ok(prefix)
+}
+
+fn ipc(e: impl std::fmt::Display) -> Failure {
+    Failure::Runtime(e.to_string())
+}
+
+pub fn move_to(args: &MoveArgs) -> Result<(), Failure> {
+    if !args.target.is_finite() || args.target.abs() > 1.0e3 {
+        return Err(Failure::Input(format!(
+            "target {} m is not allowed: -1000 <= metres <= 1000 (finite)",
+            args.target
+        )));
+    }
+    let prefix = prefix(&args.rig)?;
+    let (rig, _) = Rig::open(&prefix, "cranectl-move").map_err(ipc)?;
+    let setpoint = rig.setpoint().map_err(ipc)?;
+    if setpoint.subscribers() == 0 {
+        return Err(Failure::Runtime(format!(
+            "no controller is running on prefix {prefix:?}: nothing would follow the set-point"
+        )));
+    }
+    let commands = rig.command().map_err(ipc)?.subscriber(64).map_err(ipc)?;
+    let publisher = setpoint.publisher(&rig).map_err(ipc)?;
+    send(
+        "setpoint",
+        &publisher,
+        SetpointSample {
+            seq: 0,
+            stamp_ns: monotonic_ns(),
+            target_m: args.target,
+        },
+    )
+    .map_err(ipc)?;
+    // The sample lives in this publisher's memory: stay until the controller has taken
+    // it, which its commands show.
+    let until = Instant::now() + ACK_TIMEOUT;
+    while Instant::now() < until {
+        let mut taken = None;
+        drain("command", &commands, |c| {
+            if c.target_m == args.target {
+                taken = Some(c.seq);
+            }
+        })
+        .map_err(ipc)?;
+        if let Some(seq) = taken {
+            println!(
+                "target {} m taken by the controller on prefix {prefix} at tick {seq}",
+                args.target
+            );
+            return Ok(());
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    Err(Failure::Runtime(format!(
+        "the controller on prefix {prefix:?} did not take the target within {} s (is the I/O process ticking?)",
+        ACK_TIMEOUT.as_secs()
+    )))
+}
+
+#[derive(Debug, Serialize)]
+struct Status {
+    prefix: String,
+    processes: Vec<ProcessStatus>,
+    last_sensor: Option<SensorView>,
+    last_command: Option<CommandView>,
+}
+
+#[derive(Debug, Serialize)]
+struct ProcessStatus {
+    process: String,
+    pid: i32,
+    /// From its answer to the report request, if it answered.
+    report: Option<StatusView>,
+}
+
+#[derive(Debug, Serialize)]
+struct StatusView {
+    ticks: u64,
+    overruns: u64,
+    missed: u64,
+    scheduling: String,
+    lateness: crane_ipc::PercentilesNs,
+    compute: crane_ipc::PercentilesNs,
+    latency: crane_ipc::PercentilesNs,
+}
+
+#[derive(Debug, Serialize)]
+struct SensorView {
+    seq: u64,
+    x_m: f64,
+    v_m_per_s: f64,
+    theta_rad: f64,
+    omega_rad_per_s: f64,
+    applied_force_n: f64,
+    flags: u32,
+}
+
+#[derive(Debug, Serialize)]
+struct CommandView {
+    seq: u64,
+    force_n: f64,
+    target_m: f64,
+    flags: u32,
+}
+
+pub fn status(args: &StatusArgs) -> Result<(), Failure> {
+    let prefix = prefix(&args.rig)?;
+    let (rig, _) = Rig::open(&prefix, "cranectl-status").map_err(ipc)?;
+    let sensor_sub = rig.sensor().map_err(ipc)?.subscriber(4).map_err(ipc)?;
+    let command_sub = rig.command().map_err(ipc)?.subscriber(4).map_err(ipc)?;
+    let status_sub = rig.status().map_err(ipc)?.subscriber(64).map_err(ipc)?;
+    let request_pub = rig.request().map_err(ipc)?.publisher(&rig).map_err(ipc)?;
+    send(
+        "request",
+        &request_pub,
+        crane_ipc::RequestSample {
+            seq: 0,
+            stamp_ns: monotonic_ns(),
+            kind: request_kind::REPORT,
+            target_process: 0,
+        },
+    )
+    .map_err(ipc)?;
+    let mut last_sensor: Option<SensorSample> = None;
+    let mut last_command: Option<CommandSample> = None;
+    let mut answers: Vec<StatusSample> = Vec::new();
+    let until = Instant::now() + LISTEN;
+    while Instant::now() < until {
+        drain("sensor", &sensor_sub, |s| last_sensor = Some(s)).map_err(ipc)?;
+        drain("command", &command_sub, |c| last_command = Some(c)).map_err(ipc)?;
+        drain("status", &status_sub, |s| answers.push(s)).map_err(ipc)?;
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let processes = rig
+        .alive_processes()
+        .into_iter()
+        .filter(|(name, _)| name.starts_with("crane-"))
+        .map(|(process, pid)| {
+            let report = answers
+                .iter()
+                .rev()
+                .find(|a| a.pid as i32 == pid && process_kind::name(a.process) == process)
+                .map(|a| StatusView {
+                    ticks: a.ticks,
+                    overruns: a.overruns,
+                    missed: a.missed,
+                    scheduling: if a.policy == policy::FIFO {
+                        format!("SCHED_FIFO {}", a.priority)
+                    } else {
+                        "SCHED_OTHER".into()
+                    },
+                    lateness: a.lateness,
+                    compute: a.compute,
+                    latency: a.latency,
+                });
+            ProcessStatus {
+                process,
+                pid,
+                report,
+            }
+        })
+        .collect();
+    let status = Status {
+        prefix,
+        processes,
+        last_sensor: last_sensor.map(|s| SensorView {
+            seq: s.seq,
+            x_m: s.x_m,
+            v_m_per_s: s.v_m_per_s,
+            theta_rad: s.theta_rad,
+            omega_rad_per_s: s.omega_rad_per_s,
+            applied_force_n: s.applied_force_n,
+            flags: s.flags,
+        }),
+        last_command: last_command.map(|c| CommandView {
+            seq: c.seq,
+            force_n: c.force_n,
+            target_m: c.target_m,
+            flags: c.flags,
+        }),
+    };
+    if args.json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&status).map_err(|e| Failure::Runtime(e.to_string()))?
+        );
+    } else {
+        print!("{}", status_text(&status));
+    }
+    Ok(())
+}
+
+fn status_text(s: &Status) -> String {
+    let mut out = format!("rig on prefix {}\n", s.prefix);
+    if s.processes.is_empty() {
+        out.push_str("  no crane process is running\n");
+    }
+    for p in &s.processes {
+        match &p.report {
+            Some(r) => out.push_str(&format!(
+                "  {:17} pid {:>7}  {}  {} ticks, {} overruns, {} missed; lateness p99 {}, compute p99 {}\n",
+                p.process,
+                p.pid,
+                r.scheduling,
+                r.ticks,
+                r.overruns,
+                r.missed,
+                DisplayNs(r.lateness.p99_ns),
+                DisplayNs(r.compute.p99_ns)
+            )),
+            None => out.push_str(&format!(
+                "  {:17} pid {:>7}  (did not answer the report request)\n",
+                p.process, p.pid
+            )),
+        }
+    }
+    match &s.last_sensor {
+        Some(x) => out.push_str(&format!(
+            "  sensor[{}]: x {:.4} m, v {:.4} m/s, theta {:.3} deg, force applied {:.2} N\n",
+            x.seq,
+            x.x_m,
+            x.v_m_per_s,
+            x.theta_rad.to_degrees(),
+            x.applied_force_n
+        )),
+        None => out.push_str("  no sensor sample (no I/O process ticking)\n"),
+    }
+    match &s.last_command {
+        Some(c) => out.push_str(&format!(
+            "  command[{}]: {:.2} N toward {:.4} m\n",
+            c.seq, c.force_n, c.target_m
+        )),
+        None => out.push_str("  no command sample (no controller answering)\n"),
+    }
+    out
+}

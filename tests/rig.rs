@@ -1,0 +1,482 @@
+//! System tests of the multi-process rig: the real binaries (crane-sim,
+//! crane-controller, cranectl) over real iceoryx2, each test on its own service prefix.
+//!
+//! Timing on this VM is judged by nothing here: the assertions are about what the
+//! processes do (bit-for-bit equality, zero force after a fault, refusals), with tick
+//! counts rather than durations wherever a bound is needed.
+
+use crane_ipc::{CommandSample, NO_COMMAND, Rig, SensorSample, drain, sensor_flags};
+use serde_json::Value;
+use std::path::PathBuf;
+use std::process::{Child, Command, Output, Stdio};
+use std::sync::{Mutex, MutexGuard};
+use std::time::{Duration, Instant};
+
+const CRANECTL: &str = env!("CARGO_BIN_EXE_cranectl");
+const SIM: &str = env!("CARGO_BIN_EXE_crane-sim");
+const CONTROLLER: &str = env!("CARGO_BIN_EXE_crane-controller");
+
+/// One rig at a time: on two cores, parallel rigs at SCHED_FIFO would make each
+/// other's timing (and so the real-time metrics) a matter of luck.
+fn one_rig_at_a_time() -> MutexGuard<'static, ()> {
+    static LOCK: Mutex<()> = Mutex::new(());
+    LOCK.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+fn prefix(test: &str) -> String {
+    format!("sys-{}-{test}", std::process::id())
+}
+
+fn tmp(name: &str) -> PathBuf {
+    std::env::temp_dir().join(format!("crane-rig-test-{}-{name}", std::process::id()))
+}
+
+fn cranectl(args: &[&str]) -> Output {
+    Command::new(CRANECTL)
+        .args(args)
+        .output()
+        .expect("cranectl runs")
+}
+
+fn ok(out: &Output) -> String {
+    assert!(
+        out.status.success(),
+        "exit {:?}\nstdout:\n{}\nstderr:\n{}",
+        out.status,
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+/// Child processes killed when the test ends, pass or fail.
+#[derive(Default)]
+struct Procs(Vec<(&'static str, Child)>);
+
+impl Procs {
+    fn start(&mut self, name: &'static str, bin: &str, args: &[&str]) -> usize {
+        let child = Command::new(bin)
+            .args(args)
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("process starts");
+        self.0.push((name, child));
+        self.0.len() - 1
+    }
+
+    fn child(&mut self, i: usize) -> &mut Child {
+        &mut self.0[i].1
+    }
+
+    fn signal(&mut self, i: usize, sig: nix::sys::signal::Signal) {
+        let pid = nix::unistd::Pid::from_raw(self.0[i].1.id() as i32);
+        nix::sys::signal::kill(pid, sig).expect("signal sent");
+    }
+}
+
+impl Drop for Procs {
+    fn drop(&mut self) {
+        for (_, c) in &mut self.0 {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+    }
+}
+
+/// Wait until `f` holds, up to `timeout`.
+fn until(timeout: Duration, mut f: impl FnMut() -> bool) -> bool {
+    let end = Instant::now() + timeout;
+    while Instant::now() < end {
+        if f() {
+            return true;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    false
+}
+
+fn metrics_of(json: &Value) -> Value {
+    let mut m = serde_json::Map::new();
+    for key in [
+        "transport_time_s",
+        "max_swing_rad",
+        "residual_swing_rad",
+        "final_position_error_m",
+        "peak_force_n",
+        "control_effort_n2_s",
+        "duration_s",
+        "samples",
+        "non_finite_samples",
+    ] {
+        m.insert(key.into(), json[key].clone());
+    }
+    Value::Object(m)
+}
+
+/// The lockstep pipeline over the processes is the offline simulation, sample for
+/// sample: same forces, same trajectory, same metrics, bit for bit (the CSVs print
+/// every f64 in its shortest round-trip form, so equal text is equal bits).
+#[test]
+fn lockstep_over_the_processes_equals_the_offline_simulation_bit_for_bit() {
+    let _one = one_rig_at_a_time();
+    for controller in ["lqr", "adaptive-plus"] {
+        let p = prefix(&format!("lockstep-{controller}"));
+        let offline_csv = tmp(&format!("offline-{controller}.csv"));
+        let rig_csv = tmp(&format!("rig-{controller}.csv"));
+        let common = ["--controller", controller, "--duration", "4", "--json"];
+        let offline = ok(&cranectl(
+            &[
+                &["sim"][..],
+                &common[..],
+                &["--csv", offline_csv.to_str().unwrap()],
+            ]
+            .concat(),
+        ));
+        let rig = ok(&cranectl(
+            &[
+                &["run", "--mode", "lockstep", "--prefix", &p][..],
+                &common[..],
+                &["--csv", rig_csv.to_str().unwrap()],
+            ]
+            .concat(),
+        ));
+        let offline: Value = serde_json::from_str(&offline).unwrap();
+        let rig: Value = serde_json::from_str(&rig).unwrap();
+        assert_eq!(
+            rig["monitor"]["sensor_gaps"], 0,
+            "cranectl lost samples: {rig}"
+        );
+        assert_eq!(rig["monitor"]["ticks_without_command"], 0, "{rig}");
+        assert_eq!(metrics_of(&rig), metrics_of(&offline), "{controller}");
+        let a = std::fs::read_to_string(&offline_csv).unwrap();
+        let b = std::fs::read_to_string(&rig_csv).unwrap();
+        assert_eq!(a.lines().count(), 4001, "header + 4000 ticks");
+        if let Some((i, (x, y))) = a
+            .lines()
+            .zip(b.lines())
+            .enumerate()
+            .find(|(_, (x, y))| x != y)
+        {
+            panic!(
+                "{controller}: first difference at line {}:\noffline: {x}\nrig:     {y}",
+                i + 1
+            );
+        }
+        assert_eq!(a.lines().count(), b.lines().count());
+        let _ = std::fs::remove_file(offline_csv);
+        let _ = std::fs::remove_file(rig_csv);
+    }
+}
+
+/// In real time the move is the offline one up to the ticks whose command came late:
+/// transport time within 0.2 s and the largest swing within 0.3 degrees (docs/realtime.md
+/// gives the reasoning for the tolerance).
+#[test]
+fn a_real_time_run_reaches_the_target_like_the_offline_run() {
+    let _one = one_rig_at_a_time();
+    let p = prefix("realtime");
+    let args = ["--controller", "adaptive-plus", "--duration", "5", "--json"];
+    let offline: Value =
+        serde_json::from_str(&ok(&cranectl(&[&["sim"][..], &args[..]].concat()))).unwrap();
+    let rig: Value = serde_json::from_str(&ok(&cranectl(
+        &[&["run", "--prefix", &p][..], &args[..]].concat(),
+    )))
+    .unwrap();
+    let sim = rig["processes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| p["process"] == "crane-sim")
+        .unwrap()
+        .clone();
+    let context = format!(
+        "missed commands {}, overruns {}, latency {}",
+        sim["missed"], sim["overruns"], sim["timing"]["latency"]
+    );
+    let t_off = offline["transport_time_s"]
+        .as_f64()
+        .expect("offline arrives");
+    let t_rig = rig["transport_time_s"]
+        .as_f64()
+        .unwrap_or_else(|| panic!("the real-time run did not arrive: {context}"));
+    assert!(
+        (t_rig - t_off).abs() <= 0.2,
+        "{t_rig} vs {t_off}: {context}"
+    );
+    let s_off = offline["max_swing_rad"].as_f64().unwrap().to_degrees();
+    let s_rig = rig["max_swing_rad"].as_f64().unwrap().to_degrees();
+    assert!(
+        (s_rig - s_off).abs() <= 0.3,
+        "{s_rig} vs {s_off}: {context}"
+    );
+    assert!(
+        rig["final_position_error_m"].as_f64().unwrap() < 0.003,
+        "{rig}"
+    );
+    assert!(sim["ticks"].as_u64().unwrap() >= 5000, "{sim}");
+}
+
+/// A subscriber of the rig for the test itself.
+struct Watch {
+    _rig: Rig,
+    sensor: crane_ipc::Sub<SensorSample>,
+    command: crane_ipc::Sub<CommandSample>,
+}
+
+impl Watch {
+    fn new(prefix: &str) -> Watch {
+        let (rig, _) = Rig::open(prefix, "test-watch").unwrap();
+        let sensor = rig.sensor().unwrap().subscriber(2048).unwrap();
+        let command = rig.command().unwrap().subscriber(2048).unwrap();
+        Watch {
+            _rig: rig,
+            sensor,
+            command,
+        }
+    }
+
+    fn sensors(&self) -> Vec<SensorSample> {
+        let mut v = Vec::new();
+        drain("sensor", &self.sensor, |s| v.push(s)).unwrap();
+        v
+    }
+
+    fn commands(&self) -> Vec<CommandSample> {
+        let mut v = Vec::new();
+        drain("command", &self.command, |c| v.push(c)).unwrap();
+        v
+    }
+}
+
+/// SIGKILL of the controller mid-move: the simulator goes to zero force within the
+/// staleness limit (3 ticks), keeps ticking, and a new controller is picked up without
+/// restarting it (the dead one's iceoryx2 resources are removed by the new one).
+#[test]
+fn a_killed_controller_means_zero_force_and_a_restarted_one_is_picked_up() {
+    let _one = one_rig_at_a_time();
+    let p = prefix("kill");
+    let mut procs = Procs::default();
+    let sim = procs.start("crane-sim", SIM, &["--prefix", &p]);
+    let watch = Watch::new(&p);
+    let controller_args = ["--prefix", p.as_str()];
+    let ctl = procs.start("crane-controller", CONTROLLER, &controller_args);
+    assert!(
+        until(Duration::from_secs(20), || watch
+            .commands()
+            .iter()
+            .any(|c| c.seq > 0)),
+        "the controller never answered"
+    );
+    ok(&cranectl(&["move", "0.4", "--prefix", &p]));
+    // Let the move get going: a few hundred ticks of non-zero force.
+    let mut moving = 0;
+    assert!(until(Duration::from_secs(20), || {
+        moving += watch
+            .sensors()
+            .iter()
+            .filter(|s| s.applied_force_n.abs() > 0.1)
+            .count();
+        moving > 300
+    }));
+    watch.commands();
+    watch.sensors();
+
+    procs.signal(ctl, nix::sys::signal::Signal::SIGKILL);
+    let _ = procs.child(ctl).wait();
+    let dead_name = format!("crane-controller@{p}");
+    assert_eq!(dead_nodes(&dead_name), 1, "SIGKILL leaves the node behind");
+    // The sensor samples around its death: each names the command whose force it
+    // applied over the previous tick.
+    let mut sensors = Vec::new();
+    assert!(until(Duration::from_secs(10), || {
+        sensors.extend(watch.sensors());
+        sensors
+            .iter()
+            .filter(|s| s.applied_command_seq == NO_COMMAND)
+            .count()
+            > 100
+    }));
+    let last_applied = sensors
+        .iter()
+        .filter(|s| s.applied_command_seq != NO_COMMAND)
+        .map(|s| s.applied_command_seq)
+        .max()
+        .expect("commands applied up to the kill");
+    let first_zero_tick = sensors
+        .iter()
+        .filter(|s| s.seq > last_applied && s.flags & sensor_flags::FORCE_HELD_ZERO != 0)
+        .map(|s| s.seq - 1) // sensor[k] reports the force over tick k - 1
+        .min()
+        .expect("zero force held after the controller died");
+    // Commands 3 ticks old or older are not applied (runtime.staleness_ticks = 3).
+    assert!(
+        first_zero_tick <= last_applied + 3,
+        "last command applied answered tick {last_applied}; zero force only from tick {first_zero_tick}"
+    );
+    for s in sensors.iter().filter(|s| s.seq > first_zero_tick + 1) {
+        assert_eq!(s.applied_force_n, 0.0, "tick {}", s.seq - 1);
+        assert_eq!(s.applied_command_seq, NO_COMMAND);
+    }
+    assert!(
+        procs.child(sim).try_wait().unwrap().is_none(),
+        "the simulator must keep running"
+    );
+
+    // A new controller on the same prefix is picked up by the running simulator.
+    let ctl2 = procs.start("crane-controller", CONTROLLER, &controller_args);
+    let mut fresh_again = false;
+    assert!(
+        until(Duration::from_secs(20), || {
+            fresh_again |= watch
+                .sensors()
+                .iter()
+                .any(|s| s.flags & sensor_flags::FORCE_HELD_ZERO == 0 && s.missed_in_a_row == 0);
+            fresh_again
+        }),
+        "the restarted controller's commands were never applied"
+    );
+    // Stop both cleanly; the new controller reports the dead node it removed.
+    procs.signal(ctl2, nix::sys::signal::Signal::SIGTERM);
+    procs.signal(sim, nix::sys::signal::Signal::SIGTERM);
+    let out2 = std::mem::take(&mut procs.0);
+    let mut reports = Vec::new();
+    for (name, child) in out2 {
+        let out = child.wait_with_output().unwrap();
+        if name == "crane-controller" && out.status.code() == Some(0) {
+            reports.push(String::from_utf8_lossy(&out.stdout).into_owned());
+        }
+    }
+    let report: Value = serde_json::from_str(reports.last().expect("report").trim()).unwrap();
+    assert!(report["ticks"].as_u64().unwrap() > 0, "{report}");
+    // The dead controller's node is gone: the restarted one (or iceoryx2 on its behalf)
+    // removed it when it took the command publisher.
+    assert_eq!(dead_nodes(&dead_name), 0);
+}
+
+/// Dead iceoryx2 nodes of this name.
+fn dead_nodes(name: &str) -> usize {
+    use iceoryx2::node::NodeView;
+    use iceoryx2::prelude::*;
+    let mut dead = 0;
+    Node::<ipc::Service>::list(Config::global_config(), |state| {
+        if let NodeState::Dead(view) = &state
+            && view
+                .details()
+                .as_ref()
+                .is_some_and(|d| d.name().as_str() == name)
+        {
+            dead += 1;
+        }
+        CallbackProgression::Continue
+    })
+    .unwrap();
+    dead
+}
+
+/// A second simulator on a running rig's prefix is refused, naming the first.
+#[test]
+fn a_second_simulator_is_refused_with_a_clear_message() {
+    let _one = one_rig_at_a_time();
+    let p = prefix("second");
+    let mut procs = Procs::default();
+    let first = procs.start("crane-sim", SIM, &["--prefix", &p]);
+    let watch = Watch::new(&p);
+    assert!(until(Duration::from_secs(20), || !watch
+        .sensors()
+        .is_empty()));
+    let pid = procs.child(first).id();
+    let out = Command::new(SIM).args(["--prefix", &p]).output().unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("already has its publisher"), "{err}");
+    assert!(err.contains(&format!("crane-sim@{p} (pid {pid})")), "{err}");
+    assert!(
+        procs.child(first).try_wait().unwrap().is_none(),
+        "the first simulator keeps running"
+    );
+    // And `cranectl run` on that prefix refuses before starting anything.
+    let out = cranectl(&["run", "--prefix", &p, "--duration", "1"]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("a rig is already running"), "{err}");
+}
+
+/// `cranectl status` lists the processes with their counters; `cranectl move` changes
+/// the target the controller works to.
+#[test]
+fn status_shows_the_running_rig_and_move_changes_the_target() {
+    let _one = one_rig_at_a_time();
+    let p = prefix("status");
+    let mut procs = Procs::default();
+    procs.start("crane-sim", SIM, &["--prefix", &p]);
+    procs.start("crane-controller", CONTROLLER, &["--prefix", &p]);
+    let watch = Watch::new(&p);
+    assert!(until(Duration::from_secs(20), || !watch
+        .commands()
+        .is_empty()));
+
+    let status: Value =
+        serde_json::from_str(&ok(&cranectl(&["status", "--prefix", &p, "--json"]))).unwrap();
+    let names: Vec<&str> = status["processes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["process"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["crane-controller", "crane-sim"], "{status}");
+    for proc in status["processes"].as_array().unwrap() {
+        assert!(proc["report"]["ticks"].as_u64().unwrap() > 0, "{proc}");
+    }
+    assert!(status["last_sensor"]["seq"].as_u64().is_some(), "{status}");
+
+    ok(&cranectl(&["move", "0.25", "--prefix", &p]));
+    assert!(
+        until(Duration::from_secs(10), || watch
+            .commands()
+            .iter()
+            .any(|c| c.target_m == 0.25)),
+        "the controller never worked to the new target"
+    );
+    let text = ok(&cranectl(&["status", "--prefix", &p]));
+    assert!(text.contains("crane-sim"), "{text}");
+    assert!(text.contains("toward 0.2500 m"), "{text}");
+
+    // A move with nothing to follow it is refused.
+    let out = cranectl(&["move", "0.1", "--prefix", &prefix("nobody")]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no controller is running"));
+}
+
+/// SIGTERM stops the simulator cleanly: exit code 0, a report, zero force at the end.
+#[test]
+fn sigterm_stops_the_simulator_cleanly_with_a_report() {
+    let _one = one_rig_at_a_time();
+    let p = prefix("sigterm");
+    let mut procs = Procs::default();
+    let sim = procs.start("crane-sim", SIM, &["--prefix", &p]);
+    let watch = Watch::new(&p);
+    let mut seen = 0;
+    assert!(until(Duration::from_secs(20), || {
+        seen += watch.sensors().len();
+        seen > 50
+    }));
+    procs.signal(sim, nix::sys::signal::Signal::SIGTERM);
+    let (_, child) = procs.0.remove(sim);
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report: Value = serde_json::from_str(String::from_utf8_lossy(&out.stdout).trim()).unwrap();
+    assert!(report["ticks"].as_u64().unwrap() > 50, "{report}");
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("safe state (zero force)"),
+        "the actuator is left at zero force"
+    );
+    let last = watch.sensors().last().copied().expect("the closing sample");
+    assert_ne!(last.flags & sensor_flags::FINAL, 0);
+}
