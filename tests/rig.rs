@@ -170,9 +170,10 @@ fn lockstep_over_the_processes_equals_the_offline_simulation_bit_for_bit() {
     }
 }
 
-/// In real time the move is the offline one up to the ticks whose command came late:
-/// transport time within 0.2 s and the largest swing within 0.3 degrees (docs/realtime.md
-/// gives the reasoning for the tolerance).
+/// In real time the move is the offline one up to the ticks whose command came late
+/// (applied a tick later) or not at all: transport time within 0.3 s and the largest
+/// swing within 0.5 degrees of the offline run (docs/realtime.md, "Real time against
+/// offline", gives the measured deviations behind the tolerance).
 #[test]
 fn a_real_time_run_reaches_the_target_like_the_offline_run() {
     let _one = one_rig_at_a_time();
@@ -192,8 +193,8 @@ fn a_real_time_run_reaches_the_target_like_the_offline_run() {
         .unwrap()
         .clone();
     let context = format!(
-        "missed commands {}, overruns {}, latency {}",
-        sim["missed"], sim["overruns"], sim["timing"]["latency"]
+        "commands late {}, missed {}, overruns {}, latency {}",
+        sim["late"], sim["missed"], sim["overruns"], sim["timing"]["latency"]
     );
     let t_off = offline["transport_time_s"]
         .as_f64()
@@ -202,13 +203,13 @@ fn a_real_time_run_reaches_the_target_like_the_offline_run() {
         .as_f64()
         .unwrap_or_else(|| panic!("the real-time run did not arrive: {context}"));
     assert!(
-        (t_rig - t_off).abs() <= 0.2,
+        (t_rig - t_off).abs() <= 0.3,
         "{t_rig} vs {t_off}: {context}"
     );
     let s_off = offline["max_swing_rad"].as_f64().unwrap().to_degrees();
     let s_rig = rig["max_swing_rad"].as_f64().unwrap().to_degrees();
     assert!(
-        (s_rig - s_off).abs() <= 0.3,
+        (s_rig - s_off).abs() <= 0.5,
         "{s_rig} vs {s_off}: {context}"
     );
     assert!(

@@ -238,6 +238,34 @@ fn whole_number_and_choice_fields_are_checked() {
             "control.lqr.gain[1] = NaN",
         ),
         (
+            "[runtime]\nservice_prefix = \"crane rig\"",
+            "runtime.service_prefix = \"crane rig\" is not allowed: 1 to 64 characters of A-Z a-z 0-9 _ -, segments separated by /",
+        ),
+        (
+            "[runtime]\nservice_prefix = \"lab//crane\"",
+            "runtime.service_prefix = \"lab//crane\" is not allowed",
+        ),
+        (
+            "[runtime]\ncontroller_wake = \"interrupt\"",
+            "runtime.controller_wake = \"interrupt\" is not allowed: \"event\" or \"poll\"",
+        ),
+        (
+            "[runtime]\nstaleness_ticks = 0",
+            "runtime.staleness_ticks = 0 is not allowed: 1 <= value <= 1000",
+        ),
+        (
+            "[runtime]\ncommand_budget_us = 1000",
+            "runtime.command_budget_us = 1000 is not allowed: 10 <= value <= 950",
+        ),
+        (
+            "[runtime.io]\npriority = 100",
+            "runtime.io.priority = 100 is not allowed: 1 <= value <= 99",
+        ),
+        (
+            "[runtime.controller]\ncpu = -1",
+            "runtime.controller.cpu = -1 is not allowed: 0 <= value <= 1023",
+        ),
+        (
             "[control.smc]\nalpha21 = 0.8",
             "control.smc.alpha21 = 0.8 is not allowed: |alpha21| < control.model.rope_length_m = 0.8",
         ),

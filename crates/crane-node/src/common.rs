@@ -60,6 +60,9 @@ pub struct ProcessReport {
     pub missed: u64,
     /// I/O: ticks before the first command arrived (zero force held).
     pub waiting: u64,
+    /// I/O: ticks whose own command was not in within the budget, so the previous
+    /// (still fresh) command was applied: a one-tick delay, not a miss.
+    pub late: u64,
     /// I/O: commands refused because their force was not finite or over the limit.
     pub rejected: u64,
     /// Dead processes' iceoryx2 resources removed at start-up.

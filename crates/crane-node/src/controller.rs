@@ -176,6 +176,7 @@ pub fn run_controller(config: &Config, shutdown: &Shutdown) -> Result<ProcessRep
         overruns,
         missed: lost,
         waiting: 0,
+        late: 0,
         rejected: 0,
         cleaned_up: cleanup.removed,
         timing: stats.summary(),

@@ -219,6 +219,9 @@ fn io_loop<D: IoDevice>(
             l.rejected += 1;
         }
         if decision.fresh {
+            if newest.is_some_and(|c| c.seq != k) {
+                l.late += 1;
+            }
             l.missed_in_a_row = 0;
             l.connected = true;
         } else if l.connected {
@@ -296,6 +299,7 @@ struct Loop {
     missed: u64,
     missed_in_a_row: u32,
     waiting: u64,
+    late: u64,
     rejected: u64,
     connected: bool,
     held_zero: bool,
@@ -311,6 +315,7 @@ impl Default for Loop {
             missed: 0,
             missed_in_a_row: 0,
             waiting: 0,
+            late: 0,
             rejected: 0,
             connected: false,
             held_zero: false,
@@ -336,6 +341,7 @@ fn report(
         overruns: l.overruns,
         missed: l.missed,
         waiting: l.waiting,
+        late: l.late,
         rejected: l.rejected,
         cleaned_up,
         timing: stats.summary(),

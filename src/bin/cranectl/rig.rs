@@ -23,7 +23,7 @@ use crane_config::Config;
 use crane_control::{Command as LimitedCommand, Diagnostics};
 use crane_ipc::{
     CommandSample, RequestSample, Rig, SensorSample, SetpointSample, command_flags, drain,
-    process_kind, request_kind, send, sensor_flags, wait,
+    process_kind, request_kind, send, sensor_flags,
 };
 use crane_metrics::{Metrics, MetricsAccumulator};
 use crane_node::ProcessReport;
@@ -151,7 +151,6 @@ pub fn execute(config: &Config, args: &RigArgs, mode: ModeArg) -> Result<RigOutc
     let setpoint = rig.setpoint().map_err(ipc)?;
     let setpoint_pub = setpoint.publisher(&rig).map_err(ipc)?;
     let request_pub = rig.request().map_err(ipc)?.publisher(&rig).map_err(ipc)?;
-    let ready = rig.sensor_ready().map_err(ipc)?.listener().map_err(ipc)?;
 
     let config_file = TempConfig::write(&config, &prefix)?;
     let mut children = Children::default();
@@ -214,8 +213,10 @@ pub fn execute(config: &Config, args: &RigArgs, mode: ModeArg) -> Result<RigOutc
         let _ = iceoryx2::port::update_connections::UpdateConnections::update_connections(
             &setpoint_pub,
         );
-        wait("sensor-ready", &ready, Duration::from_millis(2))
-            .map_err(|e| Failure::Runtime(e.to_string()))?;
+        // cranectl only watches: it polls rather than listening to `sensor-ready`, so
+        // the I/O process does not pay a wake-up of this process in every tick. Its
+        // buffer holds 2 s of samples.
+        std::thread::sleep(Duration::from_millis(1));
         // Sensors first, then commands: command[k] is published before sensor[k + 1],
         // so every command of the ticks just received is in by now.
         sensors.clear();
@@ -690,8 +691,8 @@ fn timing_table(o: &RigOutcome) -> String {
             sim.timing.latency
         ));
         out.push_str(&format!(
-            "  crane-sim: {} ticks, {} overruns, {} missed commands (zero force), {} waiting for the controller; {}\n",
-            sim.ticks, sim.overruns, sim.missed, sim.waiting, sim.scheduling
+            "  crane-sim: {} ticks, {} overruns, {} commands a tick late, {} missed (zero force), {} waiting for the controller; {}\n",
+            sim.ticks, sim.overruns, sim.late, sim.missed, sim.waiting, sim.scheduling
         ));
     }
     if let Some(c) = find(o, "crane-controller") {
@@ -730,6 +731,8 @@ pub struct BenchResult {
     pub overruns: u64,
     /// Ticks without a fresh command after the first.
     pub missed_commands: u64,
+    /// Ticks whose command came after the budget (the previous one was applied).
+    pub late_commands: u64,
 }
 
 impl From<&RigOutcome> for BenchResult {
@@ -750,6 +753,7 @@ impl From<&RigOutcome> for BenchResult {
             sensor_to_command: sim.map(|s| s.timing.latency).unwrap_or_default(),
             overruns: sim.map_or(0, |s| s.overruns),
             missed_commands: sim.map_or(0, |s| s.missed),
+            late_commands: sim.map_or(0, |s| s.late),
         }
     }
 }
@@ -782,8 +786,8 @@ fn bench_table(b: &BenchResult, o: &RigOutcome) -> String {
         ));
     }
     out.push_str(&format!(
-        "\n  overruns {}   missed commands {}\n",
-        b.overruns, b.missed_commands
+        "\n  overruns {}   commands a tick late {}   missed commands {}\n",
+        b.overruns, b.late_commands, b.missed_commands
     ));
     out
 }
