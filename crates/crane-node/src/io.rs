@@ -22,7 +22,7 @@ use crate::device::IoDevice;
 use crate::gate::CommandGate;
 use crane_config::Config;
 use crane_ipc::{
-    CommandSample, RequestSample, SensorSample, clear, drain, notify, send, sensor_flags, wait,
+    CommandSample, RequestSample, SensorSample, drain, notify, send, sensor_flags, wait,
 };
 use crane_tick::{Shutdown, Ticker, TimingStats, enter_realtime, monotonic_ns, sleep_until_ns};
 use std::time::Duration;
@@ -172,8 +172,9 @@ fn io_loop<D: IoDevice>(
             flags,
             missed_in_a_row: l.missed_in_a_row,
         };
-        // Notifications of answers that came too late for their tick are stale now.
-        clear("answer", &answer)?;
+        // A notification left from an answer that came after its tick's budget only
+        // makes the wait below look at the channel once more: cheaper than a system
+        // call every tick to clear it.
         send("sensor", &sensor_pub, sample)?;
         notify("sensor-ready", &ready)?;
         let published_ns = monotonic_ns();

@@ -1,0 +1,46 @@
+//! Benchmarks of the per-tick channel operations of the I/O process, over real
+//! iceoryx2 in one process (no wake-ups of other processes: those are what
+//! `cranectl bench` measures).
+//!
+//! `cargo bench --bench ipc`. Each runs with two subscribers / one listener attached,
+//! as on the rig (controller, supervisor).
+
+use crane_ipc::{Rig, SensorSample, clear, drain, notify, send};
+use criterion::{Criterion, criterion_group, criterion_main};
+use std::hint::black_box;
+
+fn bench(c: &mut Criterion) {
+    let prefix = format!("bench-ipc-{}", std::process::id());
+    let (rig, _) = Rig::open(&prefix, "bench").expect("rig");
+    let sensor = rig.sensor().expect("sensor");
+    let publisher = sensor.publisher(&rig).expect("publisher");
+    let sub_a = sensor.subscriber(2).expect("subscriber");
+    let sub_b = sensor.subscriber(2).expect("subscriber");
+    let ready = rig.sensor_ready().expect("event");
+    let notifier = ready.notifier().expect("notifier");
+    let listener = ready.listener().expect("listener");
+    let sample = SensorSample::default();
+
+    c.bench_function("sensor_send_two_subscribers", |b| {
+        b.iter(|| send("sensor", &publisher, black_box(sample)))
+    });
+    c.bench_function("sensor_drain_one", |b| {
+        b.iter(|| {
+            send("sensor", &publisher, sample).unwrap();
+            drain("sensor", &sub_a, |s| {
+                black_box(s);
+            })
+        })
+    });
+    c.bench_function("notify_one_listener", |b| {
+        b.iter(|| notify("sensor-ready", &notifier))
+    });
+    c.bench_function("clear_listener", |b| {
+        b.iter(|| clear("sensor-ready", &listener))
+    });
+    c.bench_function("monotonic_ns", |b| b.iter(crane_tick::monotonic_ns));
+    drop(sub_b);
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
