@@ -247,7 +247,7 @@ pub struct RigSelect {
 
 #[derive(Debug, Args)]
 pub struct DoctorArgs {
-    /// Configuration file whose [runtime] priorities are checked (default: built in).
+    /// Configuration file whose runtime.* priorities are checked (default: built in).
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
     /// Remove the iceoryx2 resources left by dead processes.
