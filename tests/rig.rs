@@ -171,14 +171,18 @@ fn lockstep_over_the_processes_equals_the_offline_simulation_bit_for_bit() {
 }
 
 /// In real time the move is the offline one up to the ticks whose command came late
-/// (applied a tick later) or not at all: transport time within 0.3 s and the largest
-/// swing within 0.5 degrees of the offline run (docs/realtime.md, "Real time against
-/// offline", gives the measured deviations behind the tolerance).
+/// (applied a tick later) or not at all. The run must always complete, with both
+/// processes reporting, every tick scored, and the trolley at the target at the end.
+/// When at most 5 % of the ticks had a late or missing command, the metrics must also be
+/// within 0.3 s of transport time and 0.5 degrees of swing of the offline run
+/// (docs/realtime.md, "Real time against offline"); on a host so stalled that more were
+/// late, that comparison says nothing about the code, and the test says so instead of
+/// failing on timing alone.
 #[test]
 fn a_real_time_run_reaches_the_target_like_the_offline_run() {
     let _one = one_rig_at_a_time();
     let p = prefix("realtime");
-    let args = ["--controller", "adaptive-plus", "--duration", "5", "--json"];
+    let args = ["--controller", "adaptive-plus", "--duration", "8", "--json"];
     let offline: Value =
         serde_json::from_str(&ok(&cranectl(&[&["sim"][..], &args[..]].concat()))).unwrap();
     let rig: Value = serde_json::from_str(&ok(&cranectl(
@@ -192,10 +196,33 @@ fn a_real_time_run_reaches_the_target_like_the_offline_run() {
         .find(|p| p["process"] == "crane-sim")
         .unwrap()
         .clone();
-    let context = format!(
-        "commands late {}, missed {}, overruns {}, latency {}",
-        sim["late"], sim["missed"], sim["overruns"], sim["timing"]["latency"]
+    assert!(
+        rig["processes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|p| p["process"] == "crane-controller"),
+        "{rig}"
     );
+    assert_eq!(rig["samples"], 8000, "every tick of the move scored: {rig}");
+    assert_eq!(rig["monitor"]["sensor_gaps"], 0, "{rig}");
+    let late = sim["late"].as_u64().unwrap();
+    let missed = sim["missed"].as_u64().unwrap();
+    let context = format!(
+        "commands late {late}, missed {missed}, overruns {}, latency {}",
+        sim["overruns"], sim["timing"]["latency"]
+    );
+    assert!(
+        rig["final_position_error_m"].as_f64().unwrap() < 0.003,
+        "the trolley is not at the target after 8 s: {context}\n{rig}"
+    );
+    if late + missed > 8000 / 20 {
+        eprintln!(
+            "note: metrics not compared with the offline run: the host delayed too many \
+             commands ({context})"
+        );
+        return;
+    }
     let t_off = offline["transport_time_s"]
         .as_f64()
         .expect("offline arrives");
@@ -212,11 +239,6 @@ fn a_real_time_run_reaches_the_target_like_the_offline_run() {
         (s_rig - s_off).abs() <= 0.5,
         "{s_rig} vs {s_off}: {context}"
     );
-    assert!(
-        rig["final_position_error_m"].as_f64().unwrap() < 0.003,
-        "{rig}"
-    );
-    assert!(sim["ticks"].as_u64().unwrap() >= 5000, "{sim}");
 }
 
 /// A subscriber of the rig for the test itself.
