@@ -381,6 +381,29 @@ pub fn clear(channel: &'static str, listener: &Listener<Ipc>) -> Result<(), Port
         .map_err(|_| PortError::Event(channel))
 }
 
+/// Open or create a service. Two processes starting at once may both try to create it;
+/// the loser sees it half-created for a moment, so this retries briefly (0.5 s) before
+/// giving up with the last error.
+fn retrying<F, E: Debug>(
+    service_name: &str,
+    mut open: impl FnMut() -> Result<F, E>,
+) -> Result<F, IpcError> {
+    let mut last = String::new();
+    for _ in 0..50 {
+        match open() {
+            Ok(factory) => return Ok(factory),
+            Err(e) => {
+                last = format!("{e:?}");
+                std::thread::sleep(Duration::from_millis(10));
+            }
+        }
+    }
+    Err(IpcError::Service {
+        service: service_name.to_string(),
+        reason: last,
+    })
+}
+
 /// A process's handle on the services of one rig (one service prefix).
 pub struct Rig {
     node: Node<Ipc>,
@@ -453,12 +476,8 @@ impl Rig {
             name: service_name.clone(),
             reason: format!("{e:?}"),
         })?;
-        // Two processes starting at once may both try to create the service; the loser
-        // sees it half-created for a moment. Retry briefly before giving up.
-        let mut last = String::new();
-        for _ in 0..50 {
-            match self
-                .node
+        let factory = retrying(&service_name, || {
+            self.node
                 .service_builder(&name)
                 .publish_subscribe::<T>()
                 .enable_safe_overflow(true)
@@ -469,23 +488,11 @@ impl Rig {
                 .history_size(spec.history)
                 .max_nodes(32)
                 .open_or_create()
-            {
-                Ok(factory) => {
-                    return Ok(Channel {
-                        spec,
-                        service_name,
-                        factory,
-                    });
-                }
-                Err(e) => {
-                    last = format!("{e:?}");
-                    std::thread::sleep(Duration::from_millis(10));
-                }
-            }
-        }
-        Err(IpcError::Service {
-            service: service_name,
-            reason: last,
+        })?;
+        Ok(Channel {
+            spec,
+            service_name,
+            factory,
         })
     }
 
@@ -495,10 +502,8 @@ impl Rig {
             name: service_name.clone(),
             reason: format!("{e:?}"),
         })?;
-        let mut last = String::new();
-        for _ in 0..50 {
-            match self
-                .node
+        let factory = retrying(&service_name, || {
+            self.node
                 .service_builder(&name)
                 .event()
                 .max_notifiers(8)
@@ -508,22 +513,10 @@ impl Rig {
                 .disable_notifier_dropped_event()
                 .disable_notifier_dead_event()
                 .open_or_create()
-            {
-                Ok(factory) => {
-                    return Ok(Event {
-                        service_name,
-                        factory,
-                    });
-                }
-                Err(e) => {
-                    last = format!("{e:?}");
-                    std::thread::sleep(Duration::from_millis(10));
-                }
-            }
-        }
-        Err(IpcError::Service {
-            service: service_name,
-            reason: last,
+        })?;
+        Ok(Event {
+            service_name,
+            factory,
         })
     }
 

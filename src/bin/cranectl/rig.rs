@@ -400,8 +400,12 @@ impl Children {
             .stderr(Stdio::piped())
             .spawn()
             .map_err(|e| Failure::Runtime(format!("cannot start {name}: {e}")))?;
-        let stdout = reader(child.stdout.take().expect("piped"));
-        let stderr = reader(child.stderr.take().expect("piped"));
+        let (Some(out), Some(err)) = (child.stdout.take(), child.stderr.take()) else {
+            let _ = child.kill();
+            return Err(Failure::Runtime(format!("{name}: no pipe to its output")));
+        };
+        let stdout = reader(out);
+        let stderr = reader(err);
         self.0.push(ChildProc {
             name,
             child,
