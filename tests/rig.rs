@@ -77,8 +77,18 @@ impl Procs {
 }
 
 impl Drop for Procs {
+    /// SIGTERM first, so each process leaves the rig cleanly (no stale iceoryx2 node);
+    /// SIGKILL only for one that has not stopped within 5 s.
     fn drop(&mut self) {
         for (_, c) in &mut self.0 {
+            let pid = nix::unistd::Pid::from_raw(c.id() as i32);
+            let _ = nix::sys::signal::kill(pid, nix::sys::signal::Signal::SIGTERM);
+        }
+        let end = Instant::now() + Duration::from_secs(5);
+        for (_, c) in &mut self.0 {
+            while Instant::now() < end && matches!(c.try_wait(), Ok(None)) {
+                std::thread::sleep(Duration::from_millis(5));
+            }
             let _ = c.kill();
             let _ = c.wait();
         }
