@@ -1,0 +1,306 @@
+//! The safety envelope the supervisor checks on every tick (issue 5, part 1), pure: it
+//! knows nothing of channels, threads or files. The supervisor process feeds it one
+//! [`Observation`] per sensor sample and publishes the [`Verdict`].
+//!
+//! Every check is written as "the value is inside its range", so a NaN fails it. The
+//! checks, in the order they are made (the first that fails names the verdict):
+//!
+//! 1. every measured value is finite;
+//! 2. the sensor samples are fresh: `seq` advances by at most `max_sensor_gap_ticks`
+//!    and the timestamps advance;
+//! 3. the command answers a recent tick (at most `max_command_age_ticks` old);
+//! 4. `|theta| <= max_swing_rad`;
+//! 5. `|x4| = |g theta_dot / cos^2 theta| < x4_margin * sqrt(g^3 / l)` (the paper's
+//!    eq. 17 bound, with a margin);
+//! 6. the trolley is within the rail limits;
+//! 7. it approaches a rail end no faster than it can stop: `v^2 / (2 a_max)` is less than
+//!    the distance left in the direction of motion;
+//! 8. `|u| <= max_force_n` for the commanded and the applied force.
+
+// Every check is `!(inside)` on purpose: the negated comparison is what makes NaN fail.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
+use std::fmt;
+
+/// The limits of the envelope.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Limits {
+    /// Largest allowed swing angle, rad.
+    pub max_swing_rad: f64,
+    /// Fraction of the eq. (17) bound `sqrt(g^3/l)` that `|x4|` must stay below, `(0, 1]`.
+    pub x4_margin: f64,
+    /// Gravity, m/s^2 (for `x4` and its bound).
+    pub gravity_m_per_s2: f64,
+    /// Rope length, m (for the bound).
+    pub rope_length_m: f64,
+    /// The trolley's allowed travel: `rail_min_m <= x <= rail_max_m`.
+    pub rail_min_m: f64,
+    /// See `rail_min_m`.
+    pub rail_max_m: f64,
+    /// The deceleration the trolley can be stopped with, m/s^2 (for the stopping check).
+    pub stop_deceleration_m_per_s2: f64,
+    /// Largest allowed force, N.
+    pub max_force_n: f64,
+    /// Largest allowed step of `seq` between two sensor samples (1 = no gap allowed).
+    pub max_sensor_gap_ticks: u64,
+    /// Oldest command accepted: the command must answer a tick `k - age` with
+    /// `age <= max_command_age_ticks`.
+    pub max_command_age_ticks: u64,
+}
+
+impl Limits {
+    /// The eq. (17) bound on `|x4|`, `sqrt(g^3 / l)`, times the margin.
+    pub fn x4_limit(&self) -> f64 {
+        self.x4_margin * (self.gravity_m_per_s2.powi(3) / self.rope_length_m).sqrt()
+    }
+}
+
+/// What the supervisor knows at tick `seq`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Observation {
+    /// The sensor sample's tick.
+    pub seq: u64,
+    /// Its CLOCK_MONOTONIC stamp, ns.
+    pub stamp_ns: u64,
+    /// Trolley position, m.
+    pub x_m: f64,
+    /// Trolley velocity, m/s.
+    pub v_m_per_s: f64,
+    /// Swing angle, rad.
+    pub theta_rad: f64,
+    /// Swing rate, rad/s.
+    pub omega_rad_per_s: f64,
+    /// The force applied over the previous tick, N.
+    pub applied_force_n: f64,
+    /// The newest command seen: `(answers_tick, force_n)`; `None` if there is none.
+    pub command: Option<(u64, f64)>,
+}
+
+/// Which check a verdict is about.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Check {
+    /// A measured value is NaN or infinite (the value is the field's index: x, v, theta,
+    /// theta-dot, applied force, commanded force).
+    NonFinite,
+    /// `seq` jumped by more than allowed.
+    SensorGap,
+    /// The timestamp did not advance.
+    SensorClock,
+    /// No command yet, or the newest is too old.
+    CommandStale,
+    /// `|theta|` too large.
+    Swing,
+    /// `|x4|` at or beyond its bound.
+    X4,
+    /// Beyond the low rail limit.
+    RailLow,
+    /// Beyond the high rail limit.
+    RailHigh,
+    /// Too fast toward a rail end to stop before it.
+    StoppingDistance,
+    /// A force beyond the limit.
+    Force,
+}
+
+impl Check {
+    /// A stable number for the `reason` field of the supervisor sample (0 = armed).
+    pub fn code(self) -> u32 {
+        match self {
+            Check::NonFinite => 1,
+            Check::SensorGap => 2,
+            Check::SensorClock => 3,
+            Check::CommandStale => 4,
+            Check::Swing => 5,
+            Check::X4 => 6,
+            Check::RailLow => 7,
+            Check::RailHigh => 8,
+            Check::StoppingDistance => 9,
+            Check::Force => 10,
+        }
+    }
+
+    /// The check of a `reason` code.
+    pub fn from_code(code: u32) -> Option<Check> {
+        ALL.iter().copied().find(|c| c.code() == code)
+    }
+
+    /// Its name, as printed.
+    pub fn name(self) -> &'static str {
+        match self {
+            Check::NonFinite => "non-finite value",
+            Check::SensorGap => "sensor samples missing",
+            Check::SensorClock => "sensor clock not advancing",
+            Check::CommandStale => "command stale",
+            Check::Swing => "swing angle",
+            Check::X4 => "x4 bound (eq. 17)",
+            Check::RailLow => "rail low limit",
+            Check::RailHigh => "rail high limit",
+            Check::StoppingDistance => "stopping distance to the rail end",
+            Check::Force => "force limit",
+        }
+    }
+}
+
+/// Every check.
+pub const ALL: [Check; 10] = [
+    Check::NonFinite,
+    Check::SensorGap,
+    Check::SensorClock,
+    Check::CommandStale,
+    Check::Swing,
+    Check::X4,
+    Check::RailLow,
+    Check::RailHigh,
+    Check::StoppingDistance,
+    Check::Force,
+];
+
+/// A failed check: which, the offending value and the limit it broke.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Violation {
+    /// The check.
+    pub check: Check,
+    /// The value found.
+    pub value: f64,
+    /// The limit.
+    pub limit: f64,
+}
+
+impl fmt::Display for Violation {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{}: value {} outside limit {}",
+            self.check.name(),
+            self.value,
+            self.limit
+        )
+    }
+}
+
+/// The outcome of one tick's checks.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Verdict {
+    /// Every check passed.
+    Inside,
+    /// The first check that failed.
+    Outside(Violation),
+}
+
+/// The envelope with the little it remembers between ticks (the previous sample).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Envelope {
+    limits: Limits,
+    previous: Option<(u64, u64)>,
+}
+
+/// `lo <= v <= hi`, false for NaN.
+#[inline]
+fn within(v: f64, lo: f64, hi: f64) -> bool {
+    v >= lo && v <= hi
+}
+
+impl Envelope {
+    /// An envelope with these limits and no history.
+    pub fn new(limits: Limits) -> Self {
+        Envelope {
+            limits,
+            previous: None,
+        }
+    }
+
+    /// The limits.
+    pub fn limits(&self) -> &Limits {
+        &self.limits
+    }
+
+    /// Check one tick. Allocation-free; the first failing check is returned.
+    pub fn check(&mut self, o: &Observation) -> Verdict {
+        let previous = self.previous.replace((o.seq, o.stamp_ns));
+        match self.first_violation(o, previous) {
+            Some(v) => Verdict::Outside(v),
+            None => Verdict::Inside,
+        }
+    }
+
+    fn first_violation(&self, o: &Observation, previous: Option<(u64, u64)>) -> Option<Violation> {
+        let l = &self.limits;
+        let out = |check, value, limit| {
+            Some(Violation {
+                check,
+                value,
+                limit,
+            })
+        };
+        let commanded = o.command.map_or(0.0, |(_, f)| f);
+        let values = [
+            o.x_m,
+            o.v_m_per_s,
+            o.theta_rad,
+            o.omega_rad_per_s,
+            o.applied_force_n,
+            commanded,
+        ];
+        if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+            return out(Check::NonFinite, i as f64, f64::MAX);
+        }
+        if let Some((seq, stamp)) = previous {
+            let step = o.seq.wrapping_sub(seq);
+            if !(1..=l.max_sensor_gap_ticks).contains(&step) {
+                return out(Check::SensorGap, step as f64, l.max_sensor_gap_ticks as f64);
+            }
+            if o.stamp_ns <= stamp {
+                return out(Check::SensorClock, o.stamp_ns as f64, stamp as f64);
+            }
+        }
+        match o.command {
+            None => {
+                return out(
+                    Check::CommandStale,
+                    f64::INFINITY,
+                    l.max_command_age_ticks as f64,
+                );
+            }
+            Some((answers, _)) => {
+                let age = o.seq.checked_sub(answers);
+                if age.is_none_or(|a| a > l.max_command_age_ticks) {
+                    let shown = age.map_or(-1.0, |a| a as f64);
+                    return out(Check::CommandStale, shown, l.max_command_age_ticks as f64);
+                }
+            }
+        }
+        if !within(o.theta_rad.abs(), 0.0, l.max_swing_rad) {
+            return out(Check::Swing, o.theta_rad, l.max_swing_rad);
+        }
+        let cos = o.theta_rad.cos();
+        let x4 = l.gravity_m_per_s2 * o.omega_rad_per_s / (cos * cos);
+        let x4_limit = l.x4_limit();
+        if !(x4.abs() < x4_limit) {
+            return out(Check::X4, x4, x4_limit);
+        }
+        if !(o.x_m >= l.rail_min_m) {
+            return out(Check::RailLow, o.x_m, l.rail_min_m);
+        }
+        if !(o.x_m <= l.rail_max_m) {
+            return out(Check::RailHigh, o.x_m, l.rail_max_m);
+        }
+        let stopping = o.v_m_per_s * o.v_m_per_s / (2.0 * l.stop_deceleration_m_per_s2);
+        let room = if o.v_m_per_s > 0.0 {
+            l.rail_max_m - o.x_m
+        } else {
+            o.x_m - l.rail_min_m
+        };
+        if !(stopping < room || o.v_m_per_s == 0.0) {
+            return out(Check::StoppingDistance, stopping, room);
+        }
+        for force in [o.applied_force_n, commanded] {
+            if !within(force.abs(), 0.0, l.max_force_n) {
+                return out(Check::Force, force, l.max_force_n);
+            }
+        }
+        None
+    }
+}
+
+#[cfg(test)]
+mod tests;

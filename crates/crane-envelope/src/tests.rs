@@ -1,0 +1,251 @@
+use super::*;
+use proptest::prelude::*;
+
+const LIMITS: Limits = Limits {
+    max_swing_rad: 0.2,
+    x4_margin: 0.8,
+    gravity_m_per_s2: 9.8,
+    rope_length_m: 0.8,
+    rail_min_m: -0.1,
+    rail_max_m: 0.6,
+    stop_deceleration_m_per_s2: 2.0,
+    max_force_n: 30.0,
+    max_sensor_gap_ticks: 3,
+    max_command_age_ticks: 3,
+};
+
+fn at_rest(seq: u64) -> Observation {
+    Observation {
+        seq,
+        stamp_ns: 1_000_000 * (seq + 1),
+        x_m: 0.0,
+        v_m_per_s: 0.0,
+        theta_rad: 0.0,
+        omega_rad_per_s: 0.0,
+        applied_force_n: 0.0,
+        command: Some((seq, 0.0)),
+    }
+}
+
+fn verdict(o: Observation) -> Verdict {
+    Envelope::new(LIMITS).check(&o)
+}
+
+fn tripped(o: Observation) -> Violation {
+    match verdict(o) {
+        Verdict::Outside(v) => v,
+        Verdict::Inside => panic!("{o:?} passed"),
+    }
+}
+
+#[test]
+fn rest_is_inside() {
+    assert_eq!(verdict(at_rest(0)), Verdict::Inside);
+}
+
+#[test]
+fn x4_bound_is_the_papers_eq_17_with_the_margin() {
+    // sqrt(9.8^3 / 0.8) = 34.30 rad/s^2 ... times 0.8
+    assert!((LIMITS.x4_limit() - 0.8 * (9.8f64.powi(3) / 0.8).sqrt()).abs() < 1e-12);
+    // At theta = 0, x4 = g omega: the limit on omega is x4_limit / g.
+    let omega_max = LIMITS.x4_limit() / 9.8;
+    let inside = Observation {
+        omega_rad_per_s: 0.99 * omega_max,
+        ..at_rest(0)
+    };
+    assert_eq!(verdict(inside), Verdict::Inside);
+    let v = tripped(Observation {
+        omega_rad_per_s: -1.01 * omega_max,
+        ..at_rest(0)
+    });
+    assert_eq!(v.check, Check::X4);
+    assert!(v.value < 0.0 && v.limit == LIMITS.x4_limit());
+    // The 1 / cos^2 theta factor: the same rate trips at a larger angle.
+    let at_angle = Observation {
+        theta_rad: 0.19,
+        omega_rad_per_s: 0.99 * omega_max,
+        ..at_rest(0)
+    };
+    assert_eq!(tripped(at_angle).check, Check::X4);
+}
+
+#[test]
+fn each_check_names_itself_with_value_and_limit() {
+    let cases = [
+        (
+            Observation {
+                theta_rad: 0.21,
+                ..at_rest(0)
+            },
+            Check::Swing,
+            0.21,
+            0.2,
+        ),
+        (
+            Observation {
+                x_m: -0.11,
+                ..at_rest(0)
+            },
+            Check::RailLow,
+            -0.11,
+            -0.1,
+        ),
+        (
+            Observation {
+                x_m: 0.61,
+                ..at_rest(0)
+            },
+            Check::RailHigh,
+            0.61,
+            0.6,
+        ),
+        (
+            Observation {
+                applied_force_n: 31.0,
+                command: Some((0, 1.0)),
+                ..at_rest(0)
+            },
+            Check::Force,
+            31.0,
+            30.0,
+        ),
+        (
+            Observation {
+                command: Some((0, -30.5)),
+                ..at_rest(0)
+            },
+            Check::Force,
+            -30.5,
+            30.0,
+        ),
+        (
+            Observation {
+                command: Some((6, 0.0)),
+                ..at_rest(10)
+            },
+            Check::CommandStale,
+            4.0,
+            3.0,
+        ),
+    ];
+    for (o, check, value, limit) in cases {
+        let v = tripped(o);
+        assert_eq!((v.check, v.value, v.limit), (check, value, limit), "{o:?}");
+        assert!(v.to_string().contains(check.name()));
+    }
+    assert_eq!(
+        tripped(Observation {
+            command: None,
+            ..at_rest(0)
+        })
+        .check,
+        Check::CommandStale
+    );
+    // A command for a tick not yet sampled is not trusted either.
+    assert_eq!(
+        tripped(Observation {
+            command: Some((11, 0.0)),
+            ..at_rest(10)
+        })
+        .check,
+        Check::CommandStale
+    );
+}
+
+#[test]
+fn stopping_distance_is_checked_in_the_direction_of_motion() {
+    // 1 m/s needs 1 / (2 * 2) = 0.25 m to stop.
+    let toward_high = |x| Observation {
+        x_m: x,
+        v_m_per_s: 1.0,
+        ..at_rest(0)
+    };
+    assert_eq!(verdict(toward_high(0.34)), Verdict::Inside);
+    let v = tripped(toward_high(0.36));
+    assert_eq!(v.check, Check::StoppingDistance);
+    assert!((v.value - 0.25).abs() < 1e-12 && (v.limit - 0.24).abs() < 1e-12);
+    // Moving away from the near end is fine.
+    let away = Observation {
+        x_m: 0.55,
+        v_m_per_s: -1.0,
+        ..at_rest(0)
+    };
+    assert_eq!(verdict(away), Verdict::Inside);
+    let toward_low = Observation {
+        x_m: 0.1,
+        v_m_per_s: -1.0,
+        ..at_rest(0)
+    };
+    assert_eq!(tripped(toward_low).check, Check::StoppingDistance);
+}
+
+#[test]
+fn freshness_of_the_sensor_samples() {
+    let mut e = Envelope::new(LIMITS);
+    assert_eq!(e.check(&at_rest(0)), Verdict::Inside);
+    assert_eq!(
+        e.check(&at_rest(3)),
+        Verdict::Inside,
+        "a gap of 3 is allowed"
+    );
+    let v = match e.check(&at_rest(7)) {
+        Verdict::Outside(v) => v,
+        Verdict::Inside => panic!("a gap of 4 passed"),
+    };
+    assert_eq!((v.check, v.value, v.limit), (Check::SensorGap, 4.0, 3.0));
+    // The same seq twice, or a clock that does not advance.
+    let mut e = Envelope::new(LIMITS);
+    e.check(&at_rest(5));
+    assert!(matches!(e.check(&at_rest(5)), Verdict::Outside(v) if v.check == Check::SensorGap));
+    let mut e = Envelope::new(LIMITS);
+    e.check(&at_rest(5));
+    let stale_clock = Observation {
+        stamp_ns: 1,
+        ..at_rest(6)
+    };
+    assert!(matches!(e.check(&stale_clock), Verdict::Outside(v) if v.check == Check::SensorClock));
+}
+
+#[test]
+fn codes_round_trip() {
+    for c in ALL {
+        assert_eq!(Check::from_code(c.code()), Some(c));
+    }
+    assert_eq!(Check::from_code(0), None);
+}
+
+proptest! {
+    /// NaN or infinity in any field trips, whatever the rest is.
+    #[test]
+    fn non_finite_values_always_trip(field in 0usize..6, bad in prop_oneof![Just(f64::NAN), Just(f64::INFINITY), Just(f64::NEG_INFINITY)]) {
+        let mut o = at_rest(0);
+        match field {
+            0 => o.x_m = bad,
+            1 => o.v_m_per_s = bad,
+            2 => o.theta_rad = bad,
+            3 => o.omega_rad_per_s = bad,
+            4 => o.applied_force_n = bad,
+            _ => o.command = Some((0, bad)),
+        }
+        let v = tripped(o);
+        prop_assert_eq!(v.check, Check::NonFinite);
+        prop_assert_eq!(v.value, field as f64);
+    }
+
+    /// Inside means every limit holds.
+    #[test]
+    fn inside_implies_every_limit(
+        x in -0.2f64..0.7, v in -2.0f64..2.0, theta in -0.3f64..0.3, omega in -4.0f64..4.0,
+        u in -40.0f64..40.0,
+    ) {
+        let o = Observation { x_m: x, v_m_per_s: v, theta_rad: theta, omega_rad_per_s: omega, applied_force_n: u, command: Some((0, u)), ..at_rest(0) };
+        if verdict(o) == Verdict::Inside {
+            prop_assert!(theta.abs() <= LIMITS.max_swing_rad);
+            prop_assert!((9.8 * omega / theta.cos().powi(2)).abs() < LIMITS.x4_limit());
+            prop_assert!((LIMITS.rail_min_m..=LIMITS.rail_max_m).contains(&x));
+            prop_assert!(u.abs() <= LIMITS.max_force_n);
+            let room = if v > 0.0 { LIMITS.rail_max_m - x } else { x - LIMITS.rail_min_m };
+            prop_assert!(v == 0.0 || v * v / 4.0 < room);
+        }
+    }
+}
