@@ -2,7 +2,7 @@
 
 use crate::raw::{
     RawAdaptive, RawAdaptivePlus, RawConfig, RawCrane, RawDisturbance, RawFriction, RawRealtime,
-    RawRuntime,
+    RawRuntime, RawSupervisor,
 };
 use crate::{ConfigError, FieldError};
 use crane_control::{
@@ -32,6 +32,9 @@ pub struct Config {
     pub metrics: MetricsConfig,
     /// The processes, channels and tick.
     pub runtime: RuntimeConfig,
+    /// The supervisor's safety envelope (gravity and rope length from
+    /// `[control.model]`: the supervisor, like the controllers, does not know the truth).
+    pub supervisor: crane_envelope::Limits,
     /// Where it came from (for error messages of later stages).
     pub source_name: String,
     pub(crate) raw: RawConfig,
@@ -441,6 +444,55 @@ impl Checker {
             io: self.realtime("runtime.io", &r.io),
             controller: self.realtime("runtime.controller", &r.controller),
             supervisor: self.realtime("runtime.supervisor", &r.supervisor),
+        }
+    }
+
+    fn supervisor(
+        &mut self,
+        r: &RawSupervisor,
+        model: &CraneParams,
+        max_force_n: f64,
+    ) -> crane_envelope::Limits {
+        let rail_min_m = self.f("supervisor.rail_min_m", r.rail_min_m, POSITION);
+        let rail_max_m = self.f("supervisor.rail_max_m", r.rail_max_m, POSITION);
+        if rail_min_m >= rail_max_m {
+            self.other(
+                "supervisor.rail_max_m",
+                format!("{rail_max_m:?}"),
+                &format!("> supervisor.rail_min_m = {rail_min_m}"),
+            );
+        }
+        crane_envelope::Limits {
+            max_swing_rad: self
+                .f(
+                    "supervisor.max_swing_deg",
+                    r.max_swing_deg,
+                    open_closed(0.0, 80.0),
+                )
+                .to_radians(),
+            x4_margin: self.f("supervisor.x4_margin", r.x4_margin, open_closed(0.0, 1.0)),
+            gravity_m_per_s2: model.gravity_m_per_s2,
+            rope_length_m: model.rope_length_m,
+            rail_min_m,
+            rail_max_m,
+            stop_deceleration_m_per_s2: self.f(
+                "supervisor.stop_deceleration_m_per_s2",
+                r.stop_deceleration_m_per_s2,
+                open_closed(0.0, 1.0e3),
+            ),
+            max_force_n,
+            max_sensor_gap_ticks: self.int(
+                "supervisor.max_sensor_gap_ticks",
+                r.max_sensor_gap_ticks,
+                1,
+                1000,
+            ) as u64,
+            max_command_age_ticks: self.int(
+                "supervisor.max_command_age_ticks",
+                r.max_command_age_ticks,
+                0,
+                1000,
+            ) as u64,
         }
     }
 
@@ -908,6 +960,7 @@ pub(crate) fn validate(raw: &RawConfig, source_name: &str) -> Result<Config, Con
         },
     };
     let runtime = c.runtime(&raw.runtime);
+    let supervisor = c.supervisor(&raw.supervisor, &control.model, control.max_force_n);
     if !c.problems.is_empty() {
         return Err(ConfigError::Invalid {
             source_name: source_name.to_string(),
@@ -921,6 +974,7 @@ pub(crate) fn validate(raw: &RawConfig, source_name: &str) -> Result<Config, Con
         control,
         metrics,
         runtime,
+        supervisor,
         source_name: source_name.to_string(),
         raw: raw.clone(),
     })

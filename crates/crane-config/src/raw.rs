@@ -16,6 +16,7 @@ pub struct RawConfig {
     pub control: RawControl,
     pub metrics: RawMetrics,
     pub runtime: RawRuntime,
+    pub supervisor: RawSupervisor,
 }
 
 /// Rigid-body parameters of a crane (the plant, or the controller's model of it).
@@ -243,4 +244,18 @@ pub struct RawRealtime {
     pub pm_qos: bool,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub cpu: Option<i64>,
+}
+
+/// `[supervisor]`: the safety envelope.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct RawSupervisor {
+    pub max_swing_deg: f64,
+    pub x4_margin: f64,
+    pub rail_min_m: f64,
+    pub rail_max_m: f64,
+    pub stop_deceleration_m_per_s2: f64,
+    pub max_sensor_gap_ticks: i64,
+    pub max_command_age_ticks: i64,
 }

@@ -266,6 +266,22 @@ fn whole_number_and_choice_fields_are_checked() {
             "runtime.controller.cpu = -1 is not allowed: 0 <= value <= 1023",
         ),
         (
+            "[supervisor]\nrail_min_m = 0.5\nrail_max_m = 0.5",
+            "supervisor.rail_max_m = 0.5 is not allowed: > supervisor.rail_min_m = 0.5",
+        ),
+        (
+            "[supervisor]\nx4_margin = 1.5",
+            "supervisor.x4_margin = 1.5 is not allowed: 0 < value <= 1 (finite)",
+        ),
+        (
+            "[supervisor]\nmax_swing_deg = 90.0",
+            "supervisor.max_swing_deg = 90.0 is not allowed: 0 < value <= 80 (finite)",
+        ),
+        (
+            "[supervisor]\nmax_sensor_gap_ticks = 0",
+            "supervisor.max_sensor_gap_ticks = 0 is not allowed: 1 <= value <= 1000",
+        ),
+        (
             "[control.smc]\nalpha21 = 0.8",
             "control.smc.alpha21 = 0.8 is not allowed: |alpha21| < control.model.rope_length_m = 0.8",
         ),
@@ -383,4 +399,16 @@ fn show_prints_a_config_that_reads_back_the_same() {
     assert_eq!(again.plant, c.plant);
     assert_eq!(again.control, c.control);
     assert_eq!(again.sensors, c.sensors);
+}
+
+#[test]
+fn the_supervisor_envelope_uses_the_controllers_model_and_force_limit() {
+    let c = Config::default_sim();
+    let l = c.supervisor;
+    assert!((l.max_swing_rad - 10f64.to_radians()).abs() < 1e-15);
+    assert_eq!(l.rope_length_m, c.control.model.rope_length_m);
+    assert_eq!(l.gravity_m_per_s2, c.control.model.gravity_m_per_s2);
+    assert_eq!(l.max_force_n, c.control.max_force_n);
+    assert_eq!((l.rail_min_m, l.rail_max_m), (-0.1, 0.7));
+    assert_eq!((l.max_sensor_gap_ticks, l.max_command_age_ticks), (3, 3));
 }
