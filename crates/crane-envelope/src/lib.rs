@@ -302,5 +302,142 @@ impl Envelope {
     }
 }
 
+/// Why the latch is tripped.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TripCause {
+    /// Just started: like a machine's e-stop latch, it must be armed by an explicit reset.
+    StartUp,
+    /// An operator's e-stop.
+    EStop,
+    /// An envelope check failed.
+    Envelope(Violation),
+}
+
+/// The state published every tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum LatchState {
+    /// Force may be applied.
+    Armed,
+    /// Safe state until an accepted reset.
+    Tripped(TripCause),
+}
+
+/// When a reset is accepted: the state inside the envelope and the crane at rest.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ResetLimits {
+    /// `|x_dot|` at most this, m/s.
+    pub max_speed_m_per_s: f64,
+    /// `|theta|` at most this, rad.
+    pub max_swing_rad: f64,
+    /// `|theta_dot|` at most this, rad/s.
+    pub max_swing_rate_rad_per_s: f64,
+}
+
+/// Why a reset was refused.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ResetRefusal {
+    /// The latest observation is outside the envelope.
+    Outside(Violation),
+    /// The trolley or the payload is still moving: which quantity (`"speed"`, `"swing"`,
+    /// `"swing rate"`), its value and the limit.
+    NotAtRest(&'static str, f64, f64),
+    /// No observation yet.
+    NoObservation,
+}
+
+impl fmt::Display for ResetRefusal {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ResetRefusal::Outside(v) => write!(f, "still outside the envelope: {v}"),
+            ResetRefusal::NotAtRest(what, value, limit) => {
+                write!(f, "not at rest: {what} {value} above {limit}")
+            }
+            ResetRefusal::NoObservation => write!(f, "no sensor sample seen yet"),
+        }
+    }
+}
+
+/// The supervisor's latched e-stop: it starts tripped, trips on the first violation or
+/// e-stop, and stays tripped until a reset that the latest observation allows. Pure and
+/// allocation-free.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Latch {
+    envelope: Envelope,
+    reset: ResetLimits,
+    state: LatchState,
+    last: Option<(Observation, Verdict)>,
+    trips: u64,
+}
+
+impl Latch {
+    /// A latch over `envelope`, tripped (start-up).
+    pub fn new(envelope: Envelope, reset: ResetLimits) -> Self {
+        Latch {
+            envelope,
+            reset,
+            state: LatchState::Tripped(TripCause::StartUp),
+            last: None,
+            trips: 0,
+        }
+    }
+
+    /// Judge one tick; a violation trips (and stays latched).
+    pub fn observe(&mut self, o: &Observation) -> LatchState {
+        let verdict = self.envelope.check(o);
+        self.last = Some((*o, verdict));
+        if let (LatchState::Armed, Verdict::Outside(v)) = (self.state, verdict) {
+            self.trip(TripCause::Envelope(v));
+        }
+        self.state
+    }
+
+    /// An operator e-stop: trips at once, whatever the state.
+    pub fn estop(&mut self) {
+        if self.state == LatchState::Armed {
+            self.trip(TripCause::EStop);
+        } else {
+            self.state = LatchState::Tripped(TripCause::EStop);
+        }
+    }
+
+    /// An operator reset: armed if the latest observation is inside the envelope and at
+    /// rest; otherwise refused, saying why. Resetting an armed latch is accepted.
+    pub fn reset(&mut self) -> Result<(), ResetRefusal> {
+        let Some((o, verdict)) = self.last else {
+            return Err(ResetRefusal::NoObservation);
+        };
+        if let Verdict::Outside(v) = verdict {
+            return Err(ResetRefusal::Outside(v));
+        }
+        let r = &self.reset;
+        for (what, value, limit) in [
+            ("speed", o.v_m_per_s, r.max_speed_m_per_s),
+            ("swing", o.theta_rad, r.max_swing_rad),
+            ("swing rate", o.omega_rad_per_s, r.max_swing_rate_rad_per_s),
+        ] {
+            if !(value.abs() <= limit) {
+                return Err(ResetRefusal::NotAtRest(what, value, limit));
+            }
+        }
+        self.state = LatchState::Armed;
+        Ok(())
+    }
+
+    /// The current state.
+    pub fn state(&self) -> LatchState {
+        self.state
+    }
+
+    /// Trips since start-up (the start-up latch not counted).
+    pub fn trips(&self) -> u64 {
+        self.trips
+    }
+
+    fn trip(&mut self, cause: TripCause) {
+        self.state = LatchState::Tripped(cause);
+        self.trips += 1;
+    }
+}
+
 #[cfg(test)]
 mod tests;

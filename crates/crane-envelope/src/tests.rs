@@ -249,3 +249,80 @@ proptest! {
         }
     }
 }
+
+const RESET: ResetLimits = ResetLimits {
+    max_speed_m_per_s: 0.01,
+    max_swing_rad: 0.01,
+    max_swing_rate_rad_per_s: 0.02,
+};
+
+#[test]
+fn the_latch_starts_tripped_and_needs_a_reset_at_rest() {
+    let mut latch = Latch::new(Envelope::new(LIMITS), RESET);
+    assert_eq!(latch.state(), LatchState::Tripped(TripCause::StartUp));
+    assert_eq!(latch.reset(), Err(ResetRefusal::NoObservation));
+    latch.observe(&at_rest(0));
+    assert_eq!(
+        latch.state(),
+        LatchState::Tripped(TripCause::StartUp),
+        "observing does not arm"
+    );
+    assert_eq!(latch.reset(), Ok(()));
+    assert_eq!(latch.state(), LatchState::Armed);
+    assert_eq!(latch.trips(), 0);
+}
+
+#[test]
+fn a_violation_latches_until_a_reset_the_state_allows() {
+    let mut latch = Latch::new(Envelope::new(LIMITS), RESET);
+    latch.observe(&at_rest(0));
+    latch.reset().unwrap();
+    let swinging = Observation {
+        theta_rad: 0.25,
+        ..at_rest(1)
+    };
+    let LatchState::Tripped(TripCause::Envelope(v)) = latch.observe(&swinging) else {
+        panic!("no trip");
+    };
+    assert_eq!((v.check, v.value, v.limit), (Check::Swing, 0.25, 0.2));
+    // Back inside but still swinging: refused, and says why.
+    let settling = Observation {
+        theta_rad: 0.05,
+        omega_rad_per_s: 0.3,
+        ..at_rest(2)
+    };
+    assert_eq!(
+        latch.observe(&settling),
+        LatchState::Tripped(TripCause::Envelope(v)),
+        "latched: inside again is not armed"
+    );
+    let refusal = latch.reset().unwrap_err();
+    assert_eq!(refusal, ResetRefusal::NotAtRest("swing", 0.05, 0.01));
+    assert!(refusal.to_string().contains("not at rest: swing"));
+    // Outside: refused naming the check.
+    latch.observe(&Observation {
+        theta_rad: 0.3,
+        ..at_rest(3)
+    });
+    assert!(matches!(latch.reset(), Err(ResetRefusal::Outside(v)) if v.check == Check::Swing));
+    // At rest: accepted.
+    latch.observe(&at_rest(4));
+    assert_eq!(latch.reset(), Ok(()));
+    assert_eq!(latch.trips(), 1);
+}
+
+#[test]
+fn an_estop_trips_at_once_and_a_nan_reset_is_refused() {
+    let mut latch = Latch::new(Envelope::new(LIMITS), RESET);
+    latch.observe(&at_rest(0));
+    latch.reset().unwrap();
+    latch.estop();
+    assert_eq!(latch.state(), LatchState::Tripped(TripCause::EStop));
+    assert_eq!(latch.trips(), 1);
+    latch.observe(&Observation {
+        v_m_per_s: f64::NAN,
+        ..at_rest(1)
+    });
+    assert!(matches!(latch.reset(), Err(ResetRefusal::Outside(v)) if v.check == Check::NonFinite));
+    assert_eq!(latch.state(), LatchState::Tripped(TripCause::EStop));
+}
