@@ -467,15 +467,21 @@ impl Rig {
         format!("{}/{channel}", self.prefix)
     }
 
-    fn channel<T: Debug + Copy + ZeroCopySend + 'static>(
-        &self,
-        spec: ChannelSpec,
-    ) -> Result<Channel<T>, IpcError> {
-        let service_name = self.service_name(spec.name);
+    /// The full service name of a channel, and as an iceoryx2 `ServiceName`.
+    fn iceoryx2_name(&self, channel: &str) -> Result<(String, ServiceName), IpcError> {
+        let service_name = self.service_name(channel);
         let name = ServiceName::new(&service_name).map_err(|e| IpcError::Name {
             name: service_name.clone(),
             reason: format!("{e:?}"),
         })?;
+        Ok((service_name, name))
+    }
+
+    fn channel<T: Debug + Copy + ZeroCopySend + 'static>(
+        &self,
+        spec: ChannelSpec,
+    ) -> Result<Channel<T>, IpcError> {
+        let (service_name, name) = self.iceoryx2_name(spec.name)?;
         let factory = retrying(&service_name, || {
             self.node
                 .service_builder(&name)
@@ -497,11 +503,7 @@ impl Rig {
     }
 
     fn event(&self, channel: &str) -> Result<Event, IpcError> {
-        let service_name = self.service_name(channel);
-        let name = ServiceName::new(&service_name).map_err(|e| IpcError::Name {
-            name: service_name.clone(),
-            reason: format!("{e:?}"),
-        })?;
+        let (service_name, name) = self.iceoryx2_name(channel)?;
         let factory = retrying(&service_name, || {
             self.node
                 .service_builder(&name)
