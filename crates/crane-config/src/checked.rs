@@ -2,7 +2,7 @@
 
 use crate::raw::{
     RawAdaptive, RawAdaptivePlus, RawConfig, RawCrane, RawDisturbance, RawFriction, RawRealtime,
-    RawRuntime, RawSupervisor,
+    RawFaults, RawRuntime, RawSupervisor,
 };
 use crate::{ConfigError, FieldError};
 use crane_control::{
@@ -32,9 +32,12 @@ pub struct Config {
     pub metrics: MetricsConfig,
     /// The processes, channels and tick.
     pub runtime: RuntimeConfig,
-    /// The supervisor's safety envelope (gravity and rope length from
-    /// `[control.model]`: the supervisor, like the controllers, does not know the truth).
-    pub supervisor: crane_envelope::Limits,
+    /// The supervisor: its safety envelope (gravity and rope length from
+    /// `[control.model]`: the supervisor, like the controllers, does not know the truth)
+    /// and when it accepts a reset.
+    pub supervisor: SupervisorConfig,
+    /// Faults the simulator injects (none by default).
+    pub faults: Faults,
     /// Where it came from (for error messages of later stages).
     pub source_name: String,
     pub(crate) raw: RawConfig,
@@ -69,6 +72,36 @@ pub struct MetricsConfig {
     pub envelope: PerformanceEnvelope,
 }
 
+/// `[supervisor]`: the envelope and the reset rule (docs/safety.md).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SupervisorConfig {
+    /// The envelope's limits.
+    pub limits: crane_envelope::Limits,
+    /// When an operator's reset is accepted.
+    pub reset: crane_envelope::ResetLimits,
+}
+
+/// `[faults]`: what the simulator injects, for the fault tests and for trying the
+/// supervisor (docs/safety.md). Only `crane-sim` honours it; tick numbers count from 0.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Faults {
+    /// The angle in this tick's sensor sample is NaN (a failed read).
+    pub nan_angle_at_tick: Option<u64>,
+    /// The hardware e-stop input reads active from this tick, for this many ticks
+    /// (`None`: until the process stops).
+    pub estop_input: Option<(u64, Option<u64>)>,
+    /// From this tick the plant receives minus the applied force: an actuator wired
+    /// the wrong way round, against which the controller's force diverges.
+    pub invert_force_from_tick: Option<u64>,
+}
+
+impl Faults {
+    /// No fault is configured.
+    pub fn is_none(&self) -> bool {
+        *self == Faults::default()
+    }
+}
+
 /// `[runtime]`: the processes, their channels and their tick (docs/realtime.md).
 #[derive(Debug, Clone, PartialEq)]
 pub struct RuntimeConfig {
@@ -79,6 +112,10 @@ pub struct RuntimeConfig {
     /// The I/O process applies `command[j]` at tick `k` only if `k - j <` this, `1..=1000`;
     /// otherwise it holds zero force and counts a missed command.
     pub staleness_ticks: u32,
+    /// The dead-man: the I/O process applies a force at tick `k` only while the newest
+    /// supervisor verdict is armed and judged a tick `j` with `k - j <` this,
+    /// `1..=1000`; otherwise the output goes to its safe state.
+    pub verdict_staleness_ticks: u32,
     /// Real time: how long after its deadline the I/O process waits for the answers of
     /// its tick before it applies the latest fresh command, microseconds, `10..=950`.
     pub command_budget_us: u32,
@@ -431,6 +468,12 @@ impl Checker {
         RuntimeConfig {
             service_prefix: r.service_prefix.clone(),
             staleness_ticks: self.int("runtime.staleness_ticks", r.staleness_ticks, 1, 1000) as u32,
+            verdict_staleness_ticks: self.int(
+                "runtime.verdict_staleness_ticks",
+                r.verdict_staleness_ticks,
+                1,
+                1000,
+            ) as u32,
             command_budget_us: self.int("runtime.command_budget_us", r.command_budget_us, 10, 950)
                 as u32,
             lockstep_timeout_ms: self.int(
@@ -452,7 +495,7 @@ impl Checker {
         r: &RawSupervisor,
         model: &CraneParams,
         max_force_n: f64,
-    ) -> crane_envelope::Limits {
+    ) -> SupervisorConfig {
         let rail_min_m = self.f("supervisor.rail_min_m", r.rail_min_m, POSITION);
         let rail_max_m = self.f("supervisor.rail_max_m", r.rail_max_m, POSITION);
         if rail_min_m >= rail_max_m {
@@ -462,7 +505,7 @@ impl Checker {
                 &format!("> supervisor.rail_min_m = {rail_min_m}"),
             );
         }
-        crane_envelope::Limits {
+        let limits = crane_envelope::Limits {
             max_swing_rad: self
                 .f(
                     "supervisor.max_swing_deg",
@@ -493,6 +536,50 @@ impl Checker {
                 0,
                 1000,
             ) as u64,
+        };
+        let reset = crane_envelope::ResetLimits {
+            max_speed_m_per_s: self.f(
+                "supervisor.reset_max_speed_m_per_s",
+                r.reset_max_speed_m_per_s,
+                open_closed(0.0, 1.0),
+            ),
+            max_swing_rad: self
+                .f(
+                    "supervisor.reset_max_swing_deg",
+                    r.reset_max_swing_deg,
+                    open_closed(0.0, 10.0),
+                )
+                .to_radians(),
+            max_swing_rate_rad_per_s: self
+                .f(
+                    "supervisor.reset_max_swing_rate_deg_per_s",
+                    r.reset_max_swing_rate_deg_per_s,
+                    open_closed(0.0, 100.0),
+                )
+                .to_radians(),
+        };
+        SupervisorConfig { limits, reset }
+    }
+
+    fn faults(&mut self, r: &RawFaults) -> Faults {
+        let mut tick = |field: &str, v: Option<i64>| {
+            v.map(|v| self.int(&format!("faults.{field}"), v, 0, i64::MAX) as u64)
+        };
+        let nan_angle_at_tick = tick("nan_angle_at_tick", r.nan_angle_at_tick);
+        let from = tick("estop_input_from_tick", r.estop_input_from_tick);
+        let ticks = tick("estop_input_ticks", r.estop_input_ticks);
+        let invert_force_from_tick = tick("invert_force_from_tick", r.invert_force_from_tick);
+        if ticks.is_some() && from.is_none() {
+            self.other(
+                "faults.estop_input_ticks",
+                format!("{ticks:?}"),
+                "only with faults.estop_input_from_tick",
+            );
+        }
+        Faults {
+            nan_angle_at_tick,
+            estop_input: from.map(|f| (f, ticks.filter(|&t| t > 0))),
+            invert_force_from_tick,
         }
     }
 
@@ -961,6 +1048,7 @@ pub(crate) fn validate(raw: &RawConfig, source_name: &str) -> Result<Config, Con
     };
     let runtime = c.runtime(&raw.runtime);
     let supervisor = c.supervisor(&raw.supervisor, &control.model, control.max_force_n);
+    let faults = c.faults(&raw.faults);
     if !c.problems.is_empty() {
         return Err(ConfigError::Invalid {
             source_name: source_name.to_string(),
@@ -975,6 +1063,7 @@ pub(crate) fn validate(raw: &RawConfig, source_name: &str) -> Result<Config, Con
         metrics,
         runtime,
         supervisor,
+        faults,
         source_name: source_name.to_string(),
         raw: raw.clone(),
     })

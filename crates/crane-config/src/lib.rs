@@ -31,8 +31,8 @@ mod layer;
 pub mod raw;
 
 pub use checked::{
-    Config, ControlConfig, ControllerKind, MetricsConfig, PlantConfig, ProcessRealtime,
-    RuntimeConfig, SimulationConfig, WakeMode,
+    Config, ControlConfig, ControllerKind, Faults, MetricsConfig, PlantConfig, ProcessRealtime,
+    RuntimeConfig, SimulationConfig, SupervisorConfig, WakeMode,
 };
 
 use std::fmt;

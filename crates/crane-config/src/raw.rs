@@ -17,6 +17,8 @@ pub struct RawConfig {
     pub metrics: RawMetrics,
     pub runtime: RawRuntime,
     pub supervisor: RawSupervisor,
+    #[serde(default)]
+    pub faults: RawFaults,
 }
 
 /// Rigid-body parameters of a crane (the plant, or the controller's model of it).
@@ -222,6 +224,7 @@ pub struct RawMetrics {
 pub struct RawRuntime {
     pub service_prefix: String,
     pub staleness_ticks: i64,
+    pub verdict_staleness_ticks: i64,
     pub command_budget_us: i64,
     pub lockstep_timeout_ms: i64,
     pub controller_wake: String,
@@ -258,4 +261,22 @@ pub struct RawSupervisor {
     pub stop_deceleration_m_per_s2: f64,
     pub max_sensor_gap_ticks: i64,
     pub max_command_age_ticks: i64,
+    pub reset_max_speed_m_per_s: f64,
+    pub reset_max_swing_deg: f64,
+    pub reset_max_swing_rate_deg_per_s: f64,
+}
+
+/// `[faults]`: fault injection in the simulator (absent keys: no fault).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct RawFaults {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub nan_angle_at_tick: Option<i64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub estop_input_from_tick: Option<i64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub estop_input_ticks: Option<i64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub invert_force_from_tick: Option<i64>,
 }

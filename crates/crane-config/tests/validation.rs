@@ -282,6 +282,22 @@ fn whole_number_and_choice_fields_are_checked() {
             "supervisor.max_sensor_gap_ticks = 0 is not allowed: 1 <= value <= 1000",
         ),
         (
+            "[supervisor]\nreset_max_swing_deg = 0.0",
+            "supervisor.reset_max_swing_deg = 0.0 is not allowed: 0 < value <= 10 (finite)",
+        ),
+        (
+            "[runtime]\nverdict_staleness_ticks = 0",
+            "runtime.verdict_staleness_ticks = 0 is not allowed: 1 <= value <= 1000",
+        ),
+        (
+            "[faults]\nnan_angle_at_tick = -5",
+            "faults.nan_angle_at_tick = -5 is not allowed: 0 <=",
+        ),
+        (
+            "[faults]\nestop_input_ticks = 5",
+            "faults.estop_input_ticks = Some(5) is not allowed: only with faults.estop_input_from_tick",
+        ),
+        (
             "[control.smc]\nalpha21 = 0.8",
             "control.smc.alpha21 = 0.8 is not allowed: |alpha21| < control.model.rope_length_m = 0.8",
         ),
@@ -404,11 +420,27 @@ fn show_prints_a_config_that_reads_back_the_same() {
 #[test]
 fn the_supervisor_envelope_uses_the_controllers_model_and_force_limit() {
     let c = Config::default_sim();
-    let l = c.supervisor;
+    let l = c.supervisor.limits;
     assert!((l.max_swing_rad - 10f64.to_radians()).abs() < 1e-15);
     assert_eq!(l.rope_length_m, c.control.model.rope_length_m);
     assert_eq!(l.gravity_m_per_s2, c.control.model.gravity_m_per_s2);
     assert_eq!(l.max_force_n, c.control.max_force_n);
     assert_eq!((l.rail_min_m, l.rail_max_m), (-0.1, 0.7));
     assert_eq!((l.max_sensor_gap_ticks, l.max_command_age_ticks), (3, 3));
+}
+
+#[test]
+fn faults_are_off_by_default_and_read_when_given() {
+    assert!(Config::default_sim().faults.is_none());
+    let c = Config::from_toml_str(
+        "[faults]\nnan_angle_at_tick = 7\nestop_input_from_tick = 10\nestop_input_ticks = 5\ninvert_force_from_tick = 3",
+        "test",
+    )
+    .unwrap();
+    assert_eq!(c.faults.nan_angle_at_tick, Some(7));
+    assert_eq!(c.faults.estop_input, Some((10, Some(5))));
+    assert_eq!(c.faults.invert_force_from_tick, Some(3));
+    let r = Config::default_sim().supervisor.reset;
+    assert!((r.max_swing_rad - 0.5f64.to_radians()).abs() < 1e-15);
+    assert_eq!(Config::default_sim().runtime.verdict_staleness_ticks, 3);
 }

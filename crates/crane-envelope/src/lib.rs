@@ -8,14 +8,19 @@
 //! 1. every measured value is finite;
 //! 2. the sensor samples are fresh: `seq` advances by at most `max_sensor_gap_ticks`
 //!    and the timestamps advance;
-//! 3. the command answers a recent tick (at most `max_command_age_ticks` old);
-//! 4. `|theta| <= max_swing_rad`;
-//! 5. `|x4| = |g theta_dot / cos^2 theta| < x4_margin * sqrt(g^3 / l)` (the paper's
+//! 3. no hardware stop input is active (e-stop button, limit switch, drive alarm, as
+//!    the I/O process reports them: it has already stopped the crane, the supervisor
+//!    latches the trip so that releasing the button does not re-arm);
+//! 4. once the controller has answered, its newest command answers a recent tick (at
+//!    most `max_command_age_ticks` old). Before its first answer nothing is checked
+//!    here: the I/O process applies no force without a command;
+//! 5. `|theta| <= max_swing_rad`;
+//! 6. `|x4| = |g theta_dot / cos^2 theta| < x4_margin * sqrt(g^3 / l)` (the paper's
 //!    eq. 17 bound, with a margin);
-//! 6. the trolley is within the rail limits;
-//! 7. it approaches a rail end no faster than it can stop: `v^2 / (2 a_max)` is less than
+//! 7. the trolley is within the rail limits;
+//! 8. it approaches a rail end no faster than it can stop: `v^2 / (2 a_max)` is less than
 //!    the distance left in the direction of motion;
-//! 8. `|u| <= max_force_n` for the commanded and the applied force.
+//! 9. `|u| <= max_force_n` for the commanded and the applied force.
 
 // Every check is `!(inside)` on purpose: the negated comparison is what makes NaN fail.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
@@ -74,6 +79,9 @@ pub struct Observation {
     pub applied_force_n: f64,
     /// The newest command seen: `(answers_tick, force_n)`; `None` if there is none.
     pub command: Option<(u64, f64)>,
+    /// Non-zero while a hardware stop input is active: the e-stop button, a limit
+    /// switch or a drive alarm (the I/O process's sensor flags, as it reports them).
+    pub hardware_stop: u32,
 }
 
 /// Which check a verdict is about.
@@ -86,8 +94,10 @@ pub enum Check {
     SensorGap,
     /// The timestamp did not advance.
     SensorClock,
-    /// No command yet, or the newest is too old.
+    /// The controller's newest command is too old.
     CommandStale,
+    /// A hardware stop input is active (the value is the sensor flags).
+    HardwareStop,
     /// `|theta|` too large.
     Swing,
     /// `|x4|` at or beyond its bound.
@@ -116,6 +126,7 @@ impl Check {
             Check::RailHigh => 8,
             Check::StoppingDistance => 9,
             Check::Force => 10,
+            Check::HardwareStop => 11,
         }
     }
 
@@ -137,15 +148,17 @@ impl Check {
             Check::RailHigh => "rail high limit",
             Check::StoppingDistance => "stopping distance to the rail end",
             Check::Force => "force limit",
+            Check::HardwareStop => "hardware stop input",
         }
     }
 }
 
 /// Every check.
-pub const ALL: [Check; 10] = [
+pub const ALL: [Check; 11] = [
     Check::NonFinite,
     Check::SensorGap,
     Check::SensorClock,
+    Check::HardwareStop,
     Check::CommandStale,
     Check::Swing,
     Check::X4,
@@ -253,20 +266,14 @@ impl Envelope {
                 return out(Check::SensorClock, o.stamp_ns as f64, stamp as f64);
             }
         }
-        match o.command {
-            None => {
-                return out(
-                    Check::CommandStale,
-                    f64::INFINITY,
-                    l.max_command_age_ticks as f64,
-                );
-            }
-            Some((answers, _)) => {
-                let age = o.seq.checked_sub(answers);
-                if age.is_none_or(|a| a > l.max_command_age_ticks) {
-                    let shown = age.map_or(-1.0, |a| a as f64);
-                    return out(Check::CommandStale, shown, l.max_command_age_ticks as f64);
-                }
+        if o.hardware_stop != 0 {
+            return out(Check::HardwareStop, f64::from(o.hardware_stop), 0.0);
+        }
+        if let Some((answers, _)) = o.command {
+            let age = o.seq.checked_sub(answers);
+            if age.is_none_or(|a| a > l.max_command_age_ticks) {
+                let shown = age.map_or(-1.0, |a| a as f64);
+                return out(Check::CommandStale, shown, l.max_command_age_ticks as f64);
             }
         }
         if !within(o.theta_rad.abs(), 0.0, l.max_swing_rad) {
@@ -367,6 +374,7 @@ pub struct Latch {
     state: LatchState,
     last: Option<(Observation, Verdict)>,
     trips: u64,
+    last_trip: Option<(TripCause, u64)>,
 }
 
 impl Latch {
@@ -378,6 +386,7 @@ impl Latch {
             state: LatchState::Tripped(TripCause::StartUp),
             last: None,
             trips: 0,
+            last_trip: None,
         }
     }
 
@@ -433,9 +442,21 @@ impl Latch {
         self.trips
     }
 
+    /// The latest trip since start-up and the tick it happened at (the tick of the
+    /// latest observation; 0 before any).
+    pub fn last_trip(&self) -> Option<(TripCause, u64)> {
+        self.last_trip
+    }
+
+    /// The latest observation's verdict.
+    pub fn last_verdict(&self) -> Option<Verdict> {
+        self.last.map(|(_, v)| v)
+    }
+
     fn trip(&mut self, cause: TripCause) {
         self.state = LatchState::Tripped(cause);
         self.trips += 1;
+        self.last_trip = Some((cause, self.last.map_or(0, |(o, _)| o.seq)));
     }
 }
 

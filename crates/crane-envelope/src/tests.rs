@@ -24,6 +24,7 @@ fn at_rest(seq: u64) -> Observation {
         omega_rad_per_s: 0.0,
         applied_force_n: 0.0,
         command: Some((seq, 0.0)),
+        hardware_stop: 0,
     }
 }
 
@@ -133,14 +134,20 @@ fn each_check_names_itself_with_value_and_limit() {
         assert_eq!((v.check, v.value, v.limit), (check, value, limit), "{o:?}");
         assert!(v.to_string().contains(check.name()));
     }
+    // Before the controller's first answer there is nothing to be stale (no force is
+    // applied without a command).
     assert_eq!(
-        tripped(Observation {
+        verdict(Observation {
             command: None,
             ..at_rest(0)
-        })
-        .check,
-        Check::CommandStale
+        }),
+        Verdict::Inside
     );
+    let hw = tripped(Observation {
+        hardware_stop: 1 << 4,
+        ..at_rest(0)
+    });
+    assert_eq!((hw.check, hw.value, hw.limit), (Check::HardwareStop, 16.0, 0.0));
     // A command for a tick not yet sampled is not trusted either.
     assert_eq!(
         tripped(Observation {
@@ -319,6 +326,7 @@ fn an_estop_trips_at_once_and_a_nan_reset_is_refused() {
     latch.estop();
     assert_eq!(latch.state(), LatchState::Tripped(TripCause::EStop));
     assert_eq!(latch.trips(), 1);
+    assert_eq!(latch.last_trip(), Some((TripCause::EStop, 0)));
     latch.observe(&Observation {
         v_m_per_s: f64::NAN,
         ..at_rest(1)
