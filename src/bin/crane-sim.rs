@@ -39,11 +39,13 @@ fn main() -> ExitCode {
         Ok(started) => started,
         Err(code) => return code,
     };
-    let mut device = SimDevice::new(SimulatedCrane::new(
-        config.plant_model(),
-        config.plant.initial,
-        &config.sensors,
-    ));
+    if !config.faults.is_none() {
+        tracing::warn!(faults = ?config.faults, "fault injection is on ([faults] in the config)");
+    }
+    let mut device = SimDevice::with_faults(
+        SimulatedCrane::new(config.plant_model(), config.plant.initial, &config.sensors),
+        config.faults,
+    );
     let opts = IoOptions {
         mode: match args.mode {
             ModeArg::Realtime => Mode::Realtime,

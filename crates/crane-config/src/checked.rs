@@ -1,8 +1,8 @@
 //! Validation of the raw file into checked types.
 
 use crate::raw::{
-    RawAdaptive, RawAdaptivePlus, RawConfig, RawCrane, RawDisturbance, RawFriction, RawRealtime,
-    RawFaults, RawRuntime, RawSupervisor,
+    RawAdaptive, RawAdaptivePlus, RawConfig, RawCrane, RawDisturbance, RawFaults, RawFriction,
+    RawRealtime, RawRuntime, RawSupervisor,
 };
 use crate::{ConfigError, FieldError};
 use crane_control::{
@@ -50,6 +50,8 @@ pub struct PlantConfig {
     pub params: CraneParams,
     /// Rail friction, eq. (3).
     pub friction: Friction,
+    /// Viscous damping of the swing at the rope's pivot, N m s/rad, `0..=100`.
+    pub pivot_damping_n_m_s: f64,
     /// State at the start of a run.
     pub initial: State,
     /// External disturbance.
@@ -293,6 +295,7 @@ impl Config {
             self.control.period_s,
             self.simulation.rk4_substeps,
         )
+        .with_pivot_damping(self.plant.pivot_damping_n_m_s)
     }
 
     /// The configuration with `overrides` (same schema, e.g. from command-line flags)
@@ -901,6 +904,11 @@ pub(crate) fn validate(raw: &RawConfig, source_name: &str) -> Result<Config, Con
     let plant = PlantConfig {
         params,
         friction: c.friction("plant.friction", &p.friction),
+        pivot_damping_n_m_s: c.f(
+            "plant.pivot_damping_n_m_s_per_rad",
+            p.pivot_damping_n_m_s_per_rad,
+            closed(0.0, 100.0),
+        ),
         initial: State {
             x_m: c.f("plant.initial.position_m", p.initial.position_m, POSITION),
             v_m_per_s: c.f(

@@ -41,6 +41,7 @@ pub struct RawPlant {
     pub payload_mass_kg: f64,
     pub rope_length_m: f64,
     pub gravity_m_per_s2: f64,
+    pub pivot_damping_n_m_s_per_rad: f64,
     pub friction: RawFriction,
     pub initial: RawInitial,
     pub disturbance: RawDisturbance,

@@ -147,7 +147,10 @@ fn each_check_names_itself_with_value_and_limit() {
         hardware_stop: 1 << 4,
         ..at_rest(0)
     });
-    assert_eq!((hw.check, hw.value, hw.limit), (Check::HardwareStop, 16.0, 0.0));
+    assert_eq!(
+        (hw.check, hw.value, hw.limit),
+        (Check::HardwareStop, 16.0, 0.0)
+    );
     // A command for a tick not yet sampled is not trusted either.
     assert_eq!(
         tripped(Observation {

@@ -30,6 +30,13 @@ pub mod sensor_flags {
     /// The closing sample of a run: the state after the last tick and that tick's
     /// force; no command is waited for.
     pub const FINAL: u32 = 1 << 7;
+    /// The output was in its safe state over the previous tick (zero force, servo
+    /// disabled): the supervisor's verdict was tripped, missing or stale, or a hardware
+    /// stop input was active.
+    pub const SAFE_STATE: u32 = 1 << 8;
+    /// The inputs that stop the crane in the I/O process itself, in the tick they are
+    /// read: the e-stop input, the limit switches and the drive alarm.
+    pub const HARDWARE_STOP: u32 = ESTOP_INPUT | LIMIT_POSITIVE | LIMIT_NEGATIVE | DRIVE_ALARM;
 }
 
 /// Bits of [`CommandSample::flags`].
@@ -124,9 +131,32 @@ pub mod supervisor_state {
     pub const ARMED: u32 = 1;
 }
 
-/// `supervisor`: the verdict on `sensor[seq]`.
+/// Why the supervisor tripped ([`SupervisorSample::reason`], `last_reason`) or refused a
+/// reset (`refusal`). Codes 1 to 99 are the envelope's checks (`crane_envelope::Check`
+/// codes: the check that failed, with its value and limit); the rest are here.
+pub mod trip_reason {
+    /// Nothing (armed and never tripped; no refusal).
+    pub const NONE: u32 = 0;
+    /// Just started: the latch must be armed by an operator's reset.
+    pub const START_UP: u32 = 100;
+    /// An operator's e-stop (`cranectl estop`).
+    pub const ESTOP: u32 = 101;
+    /// Refusal: the trolley still moves (value: speed, m/s).
+    pub const NOT_AT_REST_SPEED: u32 = 200;
+    /// Refusal: the payload still swings (value: angle, rad).
+    pub const NOT_AT_REST_SWING: u32 = 201;
+    /// Refusal: the payload still swings (value: rate, rad/s).
+    pub const NOT_AT_REST_SWING_RATE: u32 = 202;
+    /// Refusal: no sensor sample seen yet.
+    pub const NO_OBSERVATION: u32 = 203;
+}
+
+/// [`SupervisorSample::trip_seq`] when there was no trip.
+pub const NO_TICK: u64 = u64::MAX;
+
+/// `supervisor`: the verdict on `sensor[seq]`, and the latch's history for operators.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
-#[type_name("crane_rt::SupervisorSample.v1")]
+#[type_name("crane_rt::SupervisorSample.v2")]
 #[repr(C)]
 pub struct SupervisorSample {
     /// The sensor tick judged.
@@ -135,14 +165,36 @@ pub struct SupervisorSample {
     pub stamp_ns: u64,
     /// [`supervisor_state`].
     pub state: u32,
-    /// Why it tripped (a check code; 0 when armed).
+    /// Tripped: why ([`trip_reason`]); armed: 0.
     pub reason: u32,
-    /// The offending value.
+    /// The offending value of the current trip (0 for start-up and e-stop).
     pub value: f64,
     /// The limit it broke.
     pub limit: f64,
-    /// Trips since start-up.
+    /// Trips since start-up (the start-up latch not counted).
     pub trips: u64,
+    /// The tick of the latest trip ([`NO_TICK`]: none).
+    pub trip_seq: u64,
+    /// The latest trip's reason, kept after a reset.
+    pub last_reason: u32,
+    /// The latest refused reset's reason (0: none refused).
+    pub refusal: u32,
+    /// The latest trip's value.
+    pub last_value: f64,
+    /// The latest trip's limit.
+    pub last_limit: f64,
+    /// The latest refused reset's value.
+    pub refusal_value: f64,
+    /// The latest refused reset's limit.
+    pub refusal_limit: f64,
+    /// Resets accepted.
+    pub resets: u32,
+    /// Resets refused.
+    pub refusals: u32,
+    /// This tick's own verdict, armed or not: 0 inside, else the failing check's code.
+    pub verdict: u32,
+    /// Operator e-stops received.
+    pub estops: u32,
 }
 
 /// `setpoint`: a target position from an operator.
@@ -270,7 +322,7 @@ pub struct StatusSample {
 // A layout change must bump the `.vN` of the type name: these fail to compile first.
 const _: () = assert!(size_of::<SensorSample>() == 128);
 const _: () = assert!(size_of::<CommandSample>() == 152);
-const _: () = assert!(size_of::<SupervisorSample>() == 48);
+const _: () = assert!(size_of::<SupervisorSample>() == 112);
 const _: () = assert!(size_of::<SetpointSample>() == 24);
 const _: () = assert!(size_of::<RequestSample>() == 24);
 const _: () = assert!(size_of::<PercentilesNs>() == 40);

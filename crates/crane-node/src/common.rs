@@ -65,6 +65,9 @@ pub struct ProcessReport {
     pub late: u64,
     /// I/O: commands refused because their force was not finite or over the limit.
     pub rejected: u64,
+    /// I/O: ticks the output was held in its safe state by the supervisor's verdict
+    /// (tripped, missing or stale) or a hardware stop input.
+    pub safe: u64,
     /// Dead processes' iceoryx2 resources removed at start-up.
     pub cleaned_up: u64,
     /// Timing distributions, ns.

@@ -178,6 +178,7 @@ pub fn run_controller(config: &Config, shutdown: &Shutdown) -> Result<ProcessRep
         waiting: 0,
         late: 0,
         rejected: 0,
+        safe: 0,
         cleaned_up: cleanup.removed,
         timing: stats.summary(),
     })

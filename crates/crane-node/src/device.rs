@@ -1,6 +1,7 @@
 //! The I/O device behind the I/O process: the simulated crane here, the GTS-400 board
 //! on the rig. The loop in [`crate::io`] is the same for both.
 
+use crane_config::Faults;
 use crane_ipc::sensor_flags;
 use crane_plant::State;
 use crane_sensing::Measurement;
@@ -29,27 +30,50 @@ pub trait IoDevice {
     /// plant over the tick with it).
     fn apply(&mut self, force_n: f64) -> Result<(), Self::Error>;
     /// Put the actuator into its safe state: zero force (the board also disables the
-    /// servo). Called on every stop, whatever the reason.
+    /// servo and sets the brake). Called when the fail-safe rules demand it and on every
+    /// stop, whatever the reason. The device starts in it.
     fn safe_state(&mut self) -> Result<(), Self::Error>;
+    /// Leave the safe state (the board enables the servo): called when the supervisor
+    /// has armed and no hardware stop input is active.
+    fn enable(&mut self) -> Result<(), Self::Error>;
     /// The process kind it publishes as (`crane_ipc::process_kind`).
     fn process_kind(&self) -> u32;
 }
 
-/// The simulated crane as an I/O device.
+/// The simulated crane as an I/O device, with the faults of `[faults]` injected.
 #[derive(Debug, Clone)]
 pub struct SimDevice {
     crane: SimulatedCrane,
+    faults: Faults,
+    /// The tick of the next `read` (the tick of the last read is one less).
+    next_tick: u64,
+    enabled: bool,
 }
 
 impl SimDevice {
-    /// Wrap a simulated crane.
+    /// Wrap a simulated crane, with no fault.
     pub fn new(crane: SimulatedCrane) -> Self {
-        SimDevice { crane }
+        Self::with_faults(crane, Faults::default())
+    }
+
+    /// Wrap a simulated crane and inject `faults`.
+    pub fn with_faults(crane: SimulatedCrane, faults: Faults) -> Self {
+        SimDevice {
+            crane,
+            faults,
+            next_tick: 0,
+            enabled: false,
+        }
     }
 
     /// The simulated crane.
     pub fn crane(&self) -> &SimulatedCrane {
         &self.crane
+    }
+
+    /// Whether the (simulated) servo is enabled: between an `enable` and a `safe_state`.
+    pub fn enabled(&self) -> bool {
+        self.enabled
     }
 }
 
@@ -68,26 +92,90 @@ impl IoDevice for SimDevice {
 
     #[inline]
     fn read(&mut self) -> Result<Reading, Never> {
+        let k = self.next_tick;
+        self.next_tick += 1;
         let truth = self.crane.state();
+        let mut measurement = self.crane.sample();
+        let mut flags = sensor_flags::TRUTH_VALID;
+        if self.faults.nan_angle_at_tick == Some(k) {
+            measurement.estimate.theta_rad = f64::NAN;
+        }
+        if let Some((from, ticks)) = self.faults.estop_input
+            && k >= from
+            && ticks.is_none_or(|n| k - from < n)
+        {
+            flags |= sensor_flags::ESTOP_INPUT;
+        }
         Ok(Reading {
-            measurement: self.crane.sample(),
+            measurement,
             truth: Some(truth),
-            flags: sensor_flags::TRUTH_VALID,
+            flags,
         })
     }
 
     #[inline]
     fn apply(&mut self, force_n: f64) -> Result<(), Never> {
-        self.crane.advance(force_n);
+        let k = self.next_tick.saturating_sub(1);
+        let inverted = self
+            .faults
+            .invert_force_from_tick
+            .is_some_and(|from| k >= from);
+        self.crane
+            .advance(if inverted { -force_n } else { force_n });
         Ok(())
     }
 
     fn safe_state(&mut self) -> Result<(), Never> {
-        // The simulated actuator holds whatever the next `apply` says; nothing to latch.
+        // The simulated actuator holds whatever the next `apply` says (zero in the safe
+        // state); the flag only records the servo's state.
+        self.enabled = false;
+        Ok(())
+    }
+
+    fn enable(&mut self) -> Result<(), Never> {
+        self.enabled = true;
         Ok(())
     }
 
     fn process_kind(&self) -> u32 {
         crane_ipc::process_kind::SIMULATOR
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crane_config::Config;
+
+    fn device(faults: Faults) -> SimDevice {
+        let c = Config::default_sim();
+        SimDevice::with_faults(
+            SimulatedCrane::new(c.plant_model(), c.plant.initial, &c.sensors),
+            faults,
+        )
+    }
+
+    #[test]
+    fn faults_are_injected_at_their_ticks() {
+        let mut d = device(Faults {
+            nan_angle_at_tick: Some(2),
+            estop_input: Some((3, Some(2))),
+            invert_force_from_tick: Some(1),
+        });
+        let mut seen = Vec::new();
+        for _ in 0..7 {
+            let r = d.read().unwrap();
+            seen.push((
+                r.measurement.estimate.theta_rad.is_nan(),
+                r.flags & sensor_flags::ESTOP_INPUT != 0,
+            ));
+            d.apply(10.0).unwrap();
+        }
+        let nan: Vec<bool> = seen.iter().map(|s| s.0).collect();
+        let estop: Vec<bool> = seen.iter().map(|s| s.1).collect();
+        assert_eq!(nan, [false, false, true, false, false, false, false]);
+        assert_eq!(estop, [false, false, false, true, true, false, false]);
+        // +10 N over tick 0, then -10 N: the trolley went forward, then back.
+        assert!(d.crane().state().v_m_per_s < 0.0);
     }
 }

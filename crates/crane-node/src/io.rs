@@ -4,15 +4,23 @@
 //! One tick `k` (docs/architecture.md, "One tick"):
 //! 1. real time: sleep to the absolute deadline `t_k`; lockstep: go at once;
 //! 2. read the device, publish `sensor[k]`, notify `sensor-ready`;
-//! 3. wait for `command[k]`: real time until `t_k + command_budget`, lockstep until it
-//!    comes (or `lockstep_timeout`);
-//! 4. apply the newest command if it answers one of the last `staleness_ticks` ticks
-//!    and its force is finite and within the limit ([`CommandGate`]); otherwise zero
-//!    force, and the miss is counted;
+//! 3. wait for `command[k]` and `supervisor[k]`: real time until `t_k + command_budget`,
+//!    lockstep until both come (or `lockstep_timeout`);
+//! 4. the fail-safe rules (docs/safety.md), in this order:
+//!    - a hardware stop input in this tick's reading (e-stop, limit switch, drive
+//!      alarm) puts the output into its safe state in this same tick, whatever any
+//!      other process says;
+//!    - so does a supervisor verdict that is tripped, missing, or older than
+//!      `verdict_staleness_ticks` (the dead-man);
+//!    - otherwise the newest command is applied if it answers one of the last
+//!      `staleness_ticks` ticks and its force is finite and within the limit
+//!      ([`CommandGate`]); if not, zero force, and the miss is counted;
 //! 5. handle operator requests (stop, report).
 //!
-//! Nothing in the loop allocates, locks, logs or does file I/O. On every exit the
-//! device is put into its safe state (zero force).
+//! The safe state is zero force, and on the device [`IoDevice::safe_state`] (the board
+//! disables the servo); leaving it calls [`IoDevice::enable`]. Nothing in the loop
+//! allocates, locks, logs or does file I/O. On every exit the device is put into its
+//! safe state.
 
 use crate::common::{
     Counters, NodeError, ProcessReport, Requests, join, realtime_config, requests, scheduling,
@@ -22,7 +30,8 @@ use crate::device::IoDevice;
 use crate::gate::CommandGate;
 use crane_config::Config;
 use crane_ipc::{
-    CommandSample, RequestSample, SensorSample, drain, notify, send, sensor_flags, wait,
+    CommandSample, RequestSample, SensorSample, SupervisorSample, drain, notify, send,
+    sensor_flags, supervisor_state, wait,
 };
 use crane_tick::{Shutdown, Ticker, TimingStats, enter_realtime, monotonic_ns, sleep_until_ns};
 use std::time::Duration;
@@ -79,11 +88,13 @@ fn io_loop<D: IoDevice>(
     let sensor_pub = sensor_ch.publisher(&rig)?;
     let ready = rig.sensor_ready()?.notifier()?;
     let command_sub = rig.command()?.subscriber(16)?;
+    let verdict_sub = rig.supervisor()?.subscriber(16)?;
     let answer = rig.answer()?.listener()?;
     let request_sub = rig.request()?.subscriber(16)?;
     let status_pub = rig.status()?.publisher(&rig)?;
 
     let gate = CommandGate::new(rt.staleness_ticks, config.control.max_force_n);
+    let verdict_staleness = u64::from(rt.verdict_staleness_ticks);
     let period_ns = (config.control.period_s * 1e9).round() as u64;
     let budget_ns = u64::from(rt.command_budget_us) * 1000;
     let lockstep_timeout = Duration::from_millis(u64::from(rt.lockstep_timeout_ms));
@@ -121,6 +132,7 @@ fn io_loop<D: IoDevice>(
 
     let mut l = Loop::default();
     let mut newest: Option<CommandSample> = None;
+    let mut verdict: Option<SupervisorSample> = None;
     let mut stop = false;
     let mut k: u64 = 0;
     loop {
@@ -147,6 +159,9 @@ fn io_loop<D: IoDevice>(
         }
         if l.held_zero {
             flags |= sensor_flags::FORCE_HELD_ZERO;
+        }
+        if l.safe {
+            flags |= sensor_flags::SAFE_STATE;
         }
         if last_tick {
             flags |= sensor_flags::FINAL;
@@ -184,7 +199,7 @@ fn io_loop<D: IoDevice>(
             break;
         }
 
-        // 3. Wait for command[k], bounded.
+        // 3. Wait for command[k] and supervisor[k], bounded.
         let wait_until = if lockstep {
             published_ns + lockstep_timeout.as_nanos() as u64
         } else {
@@ -196,7 +211,12 @@ fn io_loop<D: IoDevice>(
                     newest = Some(c);
                 }
             })?;
-            if newest.is_some_and(|c| c.seq >= k) {
+            drain("supervisor", &verdict_sub, |v| {
+                if verdict.is_none_or(|n| v.seq >= n.seq) {
+                    verdict = Some(v);
+                }
+            })?;
+            if newest.is_some_and(|c| c.seq >= k) && verdict.is_some_and(|v| v.seq >= k) {
                 break;
             }
             let now = monotonic_ns();
@@ -207,7 +227,24 @@ fn io_loop<D: IoDevice>(
         }
         let work_start = monotonic_ns();
 
-        // 4. The fail-safe rule.
+        // 4. The fail-safe rules.
+        let armed = verdict.is_some_and(|v| {
+            v.state == supervisor_state::ARMED && v.seq <= k && k - v.seq < verdict_staleness
+        });
+        let hardware_stop = reading.flags & sensor_flags::HARDWARE_STOP != 0;
+        let safe = hardware_stop || !armed;
+        if safe != l.safe {
+            if safe {
+                device.safe_state()
+            } else {
+                device.enable()
+            }
+            .map_err(|e| NodeError::Device(e.to_string()))?;
+            l.safe = safe;
+        }
+        if safe {
+            l.safe_ticks += 1;
+        }
         let decision = gate.choose(k, newest.map(|c| (c.seq, c.force_n)));
         if let Some(c) = newest
             && c.seq == k
@@ -232,12 +269,13 @@ fn io_loop<D: IoDevice>(
             l.waiting += 1;
         }
         l.held_zero = !decision.fresh;
+        let force_n = if safe { 0.0 } else { decision.force_n };
         device
-            .apply(decision.force_n)
+            .apply(force_n)
             .map_err(|e| NodeError::Device(e.to_string()))?;
-        l.last_force_n = decision.force_n;
+        l.last_force_n = force_n;
         l.last_command_seq = match newest {
-            Some(c) if decision.fresh => c.seq,
+            Some(c) if decision.fresh && !safe => c.seq,
             _ => crane_ipc::NO_COMMAND,
         };
 
@@ -304,6 +342,8 @@ struct Loop {
     rejected: u64,
     connected: bool,
     held_zero: bool,
+    safe: bool,
+    safe_ticks: u64,
     last_force_n: f64,
     last_command_seq: u64,
 }
@@ -320,6 +360,9 @@ impl Default for Loop {
             rejected: 0,
             connected: false,
             held_zero: false,
+            // The device starts in its safe state: the first armed verdict enables it.
+            safe: true,
+            safe_ticks: 0,
             last_force_n: 0.0,
             last_command_seq: crane_ipc::NO_COMMAND,
         }
@@ -344,6 +387,7 @@ fn report(
         waiting: l.waiting,
         late: l.late,
         rejected: l.rejected,
+        safe: l.safe_ticks,
         cleaned_up,
         timing: stats.summary(),
     }

@@ -3,6 +3,7 @@
 //! - [`io`]: the I/O process (owns the tick; the simulated crane or the board behind
 //!   the [`IoDevice`] trait), with the actuator's fail-safe rule in [`gate`].
 //! - [`controller`]: the controller process.
+//! - [`supervisor`]: the supervisor process (the envelope of `crane-envelope`, latched).
 //!
 //! Everything here talks to the other processes only through `crane-ipc` channels and
 //! keeps time only through `crane-tick`.
@@ -13,9 +14,11 @@ pub mod device;
 pub mod gate;
 pub mod io;
 pub mod process;
+pub mod supervisor;
 
 pub use common::{NodeError, ProcessReport};
 pub use controller::run_controller;
 pub use device::{IoDevice, Reading, SimDevice};
 pub use gate::{CommandGate, Decision};
 pub use io::{IoOptions, Mode, run_io};
+pub use supervisor::run_supervisor;

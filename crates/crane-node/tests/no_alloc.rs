@@ -1,16 +1,20 @@
-//! What the per-tick path of the process loops allocates: the I/O loop and the
-//! controller loop run in lockstep over real iceoryx2 in this process, and the process's
-//! allocations are counted between the sensor reads of tick 200 and tick 1200.
+//! What the per-tick path of the process loops allocates: the I/O loop, the supervisor
+//! loop and the controller loop run in lockstep over real iceoryx2 in this process, and
+//! the process's allocations are counted between the sensor reads of tick 200 and tick
+//! 1200.
 //!
 //! Our code allocates nothing per tick. iceoryx2 0.10 does, once per published sample:
 //! `Publisher::loan_uninit` (which `send_copy` uses too) puts a small reference-counted
 //! handle on the heap (`ChunkMutSharedState::new`). The test pins exactly that: one
-//! allocation per tick in the I/O loop (the sensor sample), one per step in the
-//! controller (the command), and nothing else; docs/realtime.md discusses it.
+//! allocation per tick in the I/O loop (the sensor sample), one in the supervisor (the
+//! verdict), one per step in the controller (the command), and nothing else;
+//! docs/realtime.md discusses it.
 
 use crane_config::Config;
 use crane_ipc::{RequestSample, Rig, request_kind, send};
-use crane_node::{IoDevice, IoOptions, Mode, Reading, SimDevice, run_controller, run_io};
+use crane_node::{
+    IoDevice, IoOptions, Mode, Reading, SimDevice, run_controller, run_io, run_supervisor,
+};
 use crane_simulator::SimulatedCrane;
 use crane_tick::Shutdown;
 use std::sync::Arc;
@@ -50,6 +54,9 @@ impl IoDevice for CountingDevice {
     fn safe_state(&mut self) -> Result<(), Self::Error> {
         self.inner.safe_state()
     }
+    fn enable(&mut self) -> Result<(), Self::Error> {
+        self.inner.enable()
+    }
     fn process_kind(&self) -> u32 {
         self.inner.process_kind()
     }
@@ -72,6 +79,7 @@ fn the_process_loops_allocate_only_what_iceoryx2_allocates_per_sample() {
     let (rig, _) = Rig::open(&prefix, "test").unwrap();
     let request_channel = rig.request().unwrap();
     let command_channel = rig.command().unwrap();
+    let verdict_channel = rig.supervisor().unwrap();
     let _others = (
         rig.sensor().unwrap(),
         rig.setpoint().unwrap(),
@@ -85,6 +93,12 @@ fn the_process_loops_allocate_only_what_iceoryx2_allocates_per_sample() {
         let config = config.clone();
         let stop = controller_stop.clone();
         std::thread::spawn(move || run_controller(&config, &stop).unwrap().ticks)
+    };
+    let supervisor_stop = Shutdown::manual();
+    let supervisor = {
+        let config = config.clone();
+        let stop = supervisor_stop.clone();
+        std::thread::spawn(move || run_supervisor(&config, &stop).unwrap().ticks)
     };
     let marks: Arc<[AtomicU64; 3]> = Arc::new([const { AtomicU64::new(0) }; 3]);
     let io = {
@@ -111,9 +125,24 @@ fn the_process_loops_allocate_only_what_iceoryx2_allocates_per_sample() {
     };
     // Both loops up; start, and then stay quiet (this thread allocates nothing more
     // until the loops are done).
-    while request_channel.subscribers() < 2 || command_channel.publishers() < 1 {
+    while request_channel.subscribers() < 3
+        || command_channel.publishers() < 1
+        || verdict_channel.publishers() < 1
+    {
         std::thread::sleep(Duration::from_millis(1));
     }
+    // Armed on sample 0, so the loops run their normal path (force applied).
+    send(
+        "request",
+        &requests,
+        RequestSample {
+            seq: 0,
+            stamp_ns: 0,
+            kind: request_kind::RESET,
+            target_process: crane_ipc::process_kind::SUPERVISOR,
+        },
+    )
+    .unwrap();
     while marks[0].load(Ordering::SeqCst) == 0 {
         send(
             "request",
@@ -130,13 +159,15 @@ fn the_process_loops_allocate_only_what_iceoryx2_allocates_per_sample() {
     }
     assert_eq!(io.join().unwrap(), TO + 100);
     controller_stop.request();
+    supervisor_stop.request();
     assert!(controller.join().unwrap() >= TO + 100);
+    assert!(supervisor.join().unwrap() >= TO + 100);
     let during = marks[2].load(Ordering::SeqCst) - marks[1].load(Ordering::SeqCst);
-    // Per tick: the sensor sample the I/O loop publishes and the command the controller
-    // publishes, one iceoryx2 loan each; nothing else in either loop.
+    // Per tick: the sensor sample the I/O loop publishes, the verdict of the supervisor
+    // and the command of the controller, one iceoryx2 loan each; nothing else.
     assert_eq!(
         during,
-        2 * (TO - FROM),
+        3 * (TO - FROM),
         "allocations in {} ticks of both loops",
         TO - FROM
     );

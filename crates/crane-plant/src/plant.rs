@@ -1,6 +1,6 @@
 //! One control period of the plant: RK4 with sub-steps, force held constant.
 
-use crate::dynamics::{self, accelerations};
+use crate::dynamics::{self, accelerations_damped};
 use crate::{CraneParams, Disturbance, Friction, State};
 
 /// The simulated crane: parameters, friction, disturbance and the integrator settings.
@@ -18,6 +18,9 @@ pub struct Plant {
     pub friction: Friction,
     /// External disturbance.
     pub disturbance: Disturbance,
+    /// Viscous damping of the swing at the rope's pivot, N m s/rad (0: none, the
+    /// paper's model; `crate::dynamics::accelerations_damped`).
+    pub pivot_damping_n_m_s: f64,
     period_s: f64,
     substeps: u32,
 }
@@ -36,9 +39,16 @@ impl Plant {
             params,
             friction,
             disturbance,
+            pivot_damping_n_m_s: 0.0,
             period_s,
             substeps: substeps.max(1),
         }
+    }
+
+    /// The same plant with viscous pivot damping `c` (N m s/rad) on the swing.
+    pub fn with_pivot_damping(mut self, pivot_damping_n_m_s: f64) -> Self {
+        self.pivot_damping_n_m_s = pivot_damping_n_m_s;
+        self
     }
 
     /// The control period.
@@ -55,7 +65,7 @@ impl Plant {
     #[inline]
     pub fn derivative(&self, s: &State, t_s: f64, u_n: f64) -> [f64; 4] {
         let force = u_n + self.friction.force_n(s.v_m_per_s) + self.disturbance.force_n(t_s);
-        let a = accelerations(&self.params, s, force);
+        let a = accelerations_damped(&self.params, s, force, self.pivot_damping_n_m_s);
         [
             s.v_m_per_s,
             a.x_m_per_s2,

@@ -241,3 +241,36 @@ fn mu_is_the_printed_logarithm() {
         assert!((transform::mu(P.rope_length_m, th) - printed).abs() < 1e-12);
     }
 }
+
+/// Pivot damping `c` takes energy out at exactly `c theta-dot²` and leaves the
+/// horizontal momentum alone (it is an internal torque): both checked along a
+/// trajectory, the energy by integrating the dissipation with the trapezoid rule.
+#[test]
+fn pivot_damping_dissipates_c_theta_dot_squared_and_keeps_momentum() {
+    let c = 0.3;
+    let plant = Plant::new(P, Friction::NONE, Disturbance::None, T, 10).with_pivot_damping(c);
+    let s0 = State {
+        v_m_per_s: 0.2,
+        theta_rad: 0.3,
+        ..State::REST
+    };
+    let e0 = plant.energy_j(&s0);
+    let p0 = momentum_x(&s0);
+    let mut dissipated = 0.0;
+    let mut prev_w = s0.omega_rad_per_s;
+    let s1 = run(&plant, s0, 5.0, 0.0, |_, s| {
+        dissipated += c * 0.5 * (prev_w * prev_w + s.omega_rad_per_s * s.omega_rad_per_s) * T;
+        prev_w = s.omega_rad_per_s;
+    });
+    let lost = e0 - plant.energy_j(&s1);
+    assert!(lost > 0.5 * e0, "damping took only {lost} J of {e0} J");
+    assert!(
+        ((lost - dissipated) / dissipated).abs() < 1e-4,
+        "energy lost {lost} J, integral of c theta_dot^2 {dissipated} J"
+    );
+    assert!((momentum_x(&s1) - p0).abs() < 1e-9);
+    // And c = 0 is the undamped model exactly.
+    let undamped = Plant::new(P, Friction::NONE, Disturbance::None, T, 10);
+    let zero = undamped.with_pivot_damping(0.0);
+    assert_eq!(undamped.advance(s0, 0.0, 1.0), zero.advance(s0, 0.0, 1.0));
+}

@@ -59,8 +59,19 @@ pub enum Command {
     ///
     /// Example: cranectl move 0.2
     Move(MoveArgs),
-    /// Show which crane processes are running on a service prefix, and their last samples.
+    /// Show which crane processes are running on a service prefix, their counters, the
+    /// supervisor's state with its last trip, and the last samples.
     Status(StatusArgs),
+    /// Trip the supervisor at once (from any terminal): the I/O process goes to its safe
+    /// state and stays there until `cranectl reset`.
+    ///
+    /// Example: cranectl estop
+    Estop(RigSelect),
+    /// Re-arm the supervisor, if the crane is inside the envelope and at rest; otherwise
+    /// say why not.
+    ///
+    /// Example: cranectl reset
+    Reset(RigSelect),
     /// Check that this machine can run the real-time processes, each line "ok" or a fix.
     ///
     /// Kernel preemption model, SCHED_FIFO and mlockall rights, real-time throttling,
@@ -207,6 +218,11 @@ pub struct RigArgs {
     /// Print the result as one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// Leave the supervisor tripped after start-up, as on the rig: nothing moves until
+    /// `cranectl reset` from another terminal. By default `run` (simulation only) arms
+    /// it once the simulated crane is seen at rest.
+    #[arg(long)]
+    pub no_arm: bool,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]

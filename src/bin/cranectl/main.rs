@@ -11,6 +11,7 @@ mod moves;
 mod operate;
 mod report;
 mod rig;
+mod safety;
 mod sim;
 mod trajectory;
 
@@ -82,6 +83,8 @@ fn run(cli: Cli) -> Result<(), Failure> {
         }
         Command::Move(args) => operate::move_to(&args),
         Command::Status(args) => operate::status(&args),
+        Command::Estop(args) => safety::estop(&args),
+        Command::Reset(args) => safety::reset(&args),
         Command::Config { command } => match command {
             ConfigCommand::Show { config } => {
                 let config = load(config.as_deref())?;

@@ -16,7 +16,7 @@ const LISTEN: Duration = Duration::from_millis(300);
 /// How long `move` waits for the controller to take the target.
 const ACK_TIMEOUT: Duration = Duration::from_secs(5);
 
-fn prefix(rig: &RigSelect) -> Result<String, Failure> {
+pub fn prefix(rig: &RigSelect) -> Result<String, Failure> {
     let config = crate::load(rig.config.as_deref())?;
     let prefix = rig
         .prefix
@@ -92,6 +92,7 @@ pub fn move_to(args: &MoveArgs) -> Result<(), Failure> {
 struct Status {
     prefix: String,
     processes: Vec<ProcessStatus>,
+    supervisor: Option<crate::safety::SupervisorView>,
     last_sensor: Option<SensorView>,
     last_command: Option<CommandView>,
 }
@@ -139,6 +140,7 @@ pub fn status(args: &StatusArgs) -> Result<(), Failure> {
     let (rig, _) = Rig::open(&prefix, "cranectl-status").map_err(ipc)?;
     let sensor_sub = rig.sensor().map_err(ipc)?.subscriber(4).map_err(ipc)?;
     let command_sub = rig.command().map_err(ipc)?.subscriber(4).map_err(ipc)?;
+    let verdict_sub = rig.supervisor().map_err(ipc)?.subscriber(4).map_err(ipc)?;
     let status_sub = rig.status().map_err(ipc)?.subscriber(64).map_err(ipc)?;
     let request_pub = rig.request().map_err(ipc)?.publisher(&rig).map_err(ipc)?;
     send(
@@ -154,11 +156,13 @@ pub fn status(args: &StatusArgs) -> Result<(), Failure> {
     .map_err(ipc)?;
     let mut last_sensor: Option<SensorSample> = None;
     let mut last_command: Option<CommandSample> = None;
+    let mut last_verdict: Option<crane_ipc::SupervisorSample> = None;
     let mut answers: Vec<StatusSample> = Vec::new();
     let until = Instant::now() + LISTEN;
     while Instant::now() < until {
         drain("sensor", &sensor_sub, |s| last_sensor = Some(s)).map_err(ipc)?;
         drain("command", &command_sub, |c| last_command = Some(c)).map_err(ipc)?;
+        drain("supervisor", &verdict_sub, |v| last_verdict = Some(v)).map_err(ipc)?;
         drain("status", &status_sub, |s| answers.push(s)).map_err(ipc)?;
         std::thread::sleep(Duration::from_millis(5));
     }
@@ -194,6 +198,7 @@ pub fn status(args: &StatusArgs) -> Result<(), Failure> {
     let status = Status {
         prefix,
         processes,
+        supervisor: last_verdict.as_ref().map(Into::into),
         last_sensor: last_sensor.map(|s| SensorView {
             seq: s.seq,
             x_m: s.x_m,
@@ -245,6 +250,7 @@ fn status_text(s: &Status) -> String {
             )),
         }
     }
+    out.push_str(&crate::safety::supervisor_text(s.supervisor.as_ref()));
     match &s.last_sensor {
         Some(x) => out.push_str(&format!(
             "  sensor[{}]: x {:.4} m, v {:.4} m/s, theta {:.3} deg, force applied {:.2} N\n",

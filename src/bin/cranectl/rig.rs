@@ -1,8 +1,12 @@
 //! `cranectl run` and `cranectl bench`: the simulated rig as separate processes.
 //!
-//! cranectl starts `crane-sim` and `crane-controller` as child processes on one
-//! service prefix, with the effective configuration written to a temporary file they
-//! both read. It watches the channels like any other subscriber (it is not in the
+//! cranectl starts `crane-sim`, `crane-supervisor` and `crane-controller` as child
+//! processes on one service prefix, with the effective configuration written to a
+//! temporary file they all read. The supervisor starts tripped; in simulation `run`
+//! arms it with a reset (unless `--no-arm`), as an operator would with
+//! `cranectl reset`: real time, once it has judged the crane at rest, before the
+//! set-point is sent; lockstep, by a reset it decides on the first sample, so tick 0 is
+//! already armed (docs/safety.md, "Arming"). It watches the channels like any other subscriber (it is not in the
 //! loop), sends the target as a set-point, and scores the move from the samples:
 //! tick `k` is the true state in `sensor[k]` (the simulator fills it in) and the
 //! force applied over it, which `sensor[k + 1]` reports. That is the record
@@ -18,12 +22,13 @@ use crate::Failure;
 use crate::cli::{ModeArg, RigArgs};
 use crate::moves;
 use crate::report::{self, RunSummary};
+use crate::safety::{self, request};
 use crate::trajectory::Trajectory;
 use crane_config::Config;
 use crane_control::{Command as LimitedCommand, Diagnostics};
 use crane_ipc::{
-    CommandSample, RequestSample, Rig, SensorSample, SetpointSample, command_flags, drain,
-    process_kind, request_kind, send, sensor_flags,
+    CommandSample, Rig, SensorSample, SetpointSample, command_flags, drain, process_kind,
+    request_kind, send, sensor_flags,
 };
 use crane_metrics::{Metrics, MetricsAccumulator};
 use crane_node::ProcessReport;
@@ -60,7 +65,7 @@ pub struct RigOutcome {
 }
 
 /// What cranectl itself saw on the channels.
-#[derive(Debug, Default, Clone, Copy, Serialize)]
+#[derive(Debug, Default, Clone, Serialize)]
 pub struct MonitorCounts {
     /// Sensor samples received.
     pub sensor_samples: u64,
@@ -71,6 +76,13 @@ pub struct MonitorCounts {
     pub sensor_gaps: u64,
     /// Ticks of the move with no command for their tick (zero force was applied).
     pub ticks_without_command: u64,
+    /// Ticks of the move the output was held in its safe state (supervisor tripped or
+    /// silent, or a hardware stop input).
+    pub safe_state_ticks: u64,
+    /// The supervisor's trips during the run, from its last verdict.
+    pub supervisor_trips: u64,
+    /// Its last trip, in words (none: never tripped after arming).
+    pub last_trip: Option<String>,
 }
 
 pub fn run(config: &Config, args: &RigArgs) -> Result<(), Failure> {
@@ -150,7 +162,12 @@ pub fn execute(config: &Config, args: &RigArgs, mode: ModeArg) -> Result<RigOutc
         .map_err(ipc)?;
     let setpoint = rig.setpoint().map_err(ipc)?;
     let setpoint_pub = setpoint.publisher(&rig).map_err(ipc)?;
-    let request_pub = rig.request().map_err(ipc)?.publisher(&rig).map_err(ipc)?;
+    let requests = rig.request().map_err(ipc)?;
+    let request_pub = requests.publisher(&rig).map_err(ipc)?;
+    let verdict = rig.supervisor().map_err(ipc)?;
+    let verdict_sub = verdict
+        .subscriber(crane_ipc::channels::TICK_BUFFER)
+        .map_err(ipc)?;
 
     let config_file = TempConfig::write(&config, &prefix)?;
     let mut children = Children::default();
@@ -170,14 +187,24 @@ pub fn execute(config: &Config, args: &RigArgs, mode: ModeArg) -> Result<RigOutc
     children.spawn(&bin_dir, "crane-sim", &sim_args)?;
     children.spawn(
         &bin_dir,
+        "crane-supervisor",
+        &["--config".to_string(), config_file.path_str()],
+    )?;
+    children.spawn(
+        &bin_dir,
         "crane-controller",
         &["--config".to_string(), config_file.path_str()],
     )?;
 
-    // Up and connected: the simulator publishes, the controller answers and listens for
-    // set-points.
+    // Up and connected: the simulator publishes, the supervisor judges, the controller
+    // answers and listens for set-points, and all three listen for requests.
     let started = Instant::now();
-    while !(sensor.publishers() == 1 && command.publishers() == 1 && setpoint.subscribers() >= 1) {
+    while !(sensor.publishers() == 1
+        && command.publishers() == 1
+        && verdict.publishers() == 1
+        && setpoint.subscribers() >= 1
+        && requests.subscribers() >= 3)
+    {
         children.check_alive()?;
         if started.elapsed() > STARTUP_TIMEOUT {
             return Err(Failure::Runtime(format!(
@@ -187,6 +214,10 @@ pub fn execute(config: &Config, args: &RigArgs, mode: ModeArg) -> Result<RigOutc
             )));
         }
         std::thread::sleep(Duration::from_millis(5));
+    }
+    let arm = !args.no_arm;
+    if arm && mode == ModeArg::Realtime {
+        arm_when_at_rest(&request_pub, &verdict_sub, &mut children)?;
     }
     let target_m = config.control.target_m;
     send(
@@ -200,6 +231,10 @@ pub fn execute(config: &Config, args: &RigArgs, mode: ModeArg) -> Result<RigOutc
     )
     .map_err(|e| Failure::Runtime(e.to_string()))?;
     if mode == ModeArg::Lockstep {
+        if arm {
+            // Decided by the supervisor on sample 0, before its first verdict.
+            request(&request_pub, request_kind::RESET, process_kind::SUPERVISOR)?;
+        }
         request(&request_pub, request_kind::START, process_kind::SIMULATOR)?;
     }
 
@@ -236,6 +271,8 @@ pub fn execute(config: &Config, args: &RigArgs, mode: ModeArg) -> Result<RigOutc
             // was sent; a repeated start is harmless.
             request(&request_pub, request_kind::START, process_kind::SIMULATOR)?;
         }
+        drain("supervisor", &verdict_sub, |v| score.last_verdict = Some(v))
+            .map_err(|e| Failure::Runtime(e.to_string()))?;
         if score.move_done() && !stop_sent {
             // Real time: the move has run its duration; the next tick is the last.
             request(&request_pub, request_kind::STOP, process_kind::SIMULATOR)?;
@@ -253,7 +290,19 @@ pub fn execute(config: &Config, args: &RigArgs, mode: ModeArg) -> Result<RigOutc
     }
     request(&request_pub, request_kind::STOP, 0)?;
     let processes = children.stop_all()?;
-    let counts = score.counts;
+    drain("supervisor", &verdict_sub, |v| score.last_verdict = Some(v))
+        .map_err(|e| Failure::Runtime(e.to_string()))?;
+    let mut counts = score.counts.clone();
+    if let Some(v) = score.last_verdict {
+        counts.supervisor_trips = v.trips;
+        counts.last_trip = (v.trip_seq != crane_ipc::NO_TICK).then(|| {
+            format!(
+                "tick {}: {}",
+                v.trip_seq,
+                safety::reason_text(v.last_reason, v.last_value, v.last_limit)
+            )
+        });
+    }
     let metrics = score.metrics();
     let written = trajectory.finish()?;
     if let Some((path, rows)) = written
@@ -275,22 +324,38 @@ pub fn execute(config: &Config, args: &RigArgs, mode: ModeArg) -> Result<RigOutc
     })
 }
 
-fn request(
-    publisher: &crane_ipc::Pub<RequestSample>,
-    kind: u32,
-    target_process: u32,
+/// Real time: wait for the supervisor's first verdict, then reset it; a refusal (the
+/// simulated crane is not at rest: a `[plant.initial]` swing, say) is retried until
+/// the start-up timeout, then reported.
+fn arm_when_at_rest(
+    request_pub: &crane_ipc::Pub<crane_ipc::RequestSample>,
+    verdict_sub: &crane_ipc::Sub<crane_ipc::SupervisorSample>,
+    children: &mut Children,
 ) -> Result<(), Failure> {
-    send(
-        "request",
-        publisher,
-        RequestSample {
-            seq: 0,
-            stamp_ns: monotonic_ns(),
-            kind,
-            target_process,
-        },
-    )
-    .map_err(|e| Failure::Runtime(e.to_string()))
+    let started = Instant::now();
+    loop {
+        children.check_alive()?;
+        let Some(baseline) = safety::latest(verdict_sub, Duration::from_millis(100))? else {
+            if started.elapsed() > STARTUP_TIMEOUT {
+                return Err(Failure::Runtime(format!(
+                    "no supervisor verdict within {} s{}",
+                    STARTUP_TIMEOUT.as_secs(),
+                    children.stderr_tail()
+                )));
+            }
+            continue;
+        };
+        match safety::reset_supervisor(request_pub, verdict_sub, &baseline)? {
+            safety::ResetOutcome::Armed(_) => return Ok(()),
+            safety::ResetOutcome::Refused(v) if started.elapsed() > STARTUP_TIMEOUT => {
+                return Err(Failure::Runtime(format!(
+                    "the supervisor refused to arm: {}",
+                    safety::reason_text(v.refusal, v.refusal_value, v.refusal_limit)
+                )));
+            }
+            safety::ResetOutcome::Refused(_) => std::thread::sleep(Duration::from_millis(50)),
+        }
+    }
 }
 
 fn describe(alive: &[(String, i32)]) -> String {
@@ -313,7 +378,7 @@ fn bin_dir(arg: Option<&Path>) -> Result<PathBuf, Failure> {
             .and_then(|p| p.parent().map(Path::to_path_buf))
             .ok_or_else(|| Failure::Runtime("cannot find the directory of cranectl".into()))?,
     };
-    for bin in ["crane-sim", "crane-controller"] {
+    for bin in ["crane-sim", "crane-supervisor", "crane-controller"] {
         if !dir.join(bin).is_file() {
             return Err(Failure::Input(format!(
                 "--bin-dir {}: no {bin} there (build it with `cargo build --release`)",
@@ -544,6 +609,7 @@ struct Score {
     scored: u64,
     final_seen: bool,
     counts: MonitorCounts,
+    last_verdict: Option<crane_ipc::SupervisorSample>,
 }
 
 impl Score {
@@ -564,6 +630,7 @@ impl Score {
             scored: 0,
             final_seen: false,
             counts: MonitorCounts::default(),
+            last_verdict: None,
         }
     }
 
@@ -595,6 +662,9 @@ impl Score {
             let command = self.command_for(prev.seq);
             if command.is_none() {
                 self.counts.ticks_without_command += 1;
+            }
+            if s.flags & sensor_flags::SAFE_STATE != 0 {
+                self.counts.safe_state_ticks += 1;
             }
             let rec = record(&prev, command, s.applied_force_n, prev.seq - start, self);
             self.accumulator.push(&rec.metric_sample());
@@ -703,6 +773,21 @@ fn timing_table(o: &RigOutcome) -> String {
         out.push_str(&format!(
             "  controller compute        {}\n  crane-controller: {} steps, {} sensor samples missed; {}\n",
             c.timing.compute, c.ticks, c.missed, c.scheduling
+        ));
+    }
+    if let Some(v) = find(o, "crane-supervisor") {
+        out.push_str(&format!(
+            "  supervisor judging        {}\n  crane-supervisor: {} samples judged, {} never seen, {} trips; {}\n",
+            v.timing.compute, v.ticks, v.missed, o.monitor.supervisor_trips, v.scheduling
+        ));
+    }
+    if let Some(t) = &o.monitor.last_trip {
+        out.push_str(&format!("  supervisor's last trip: {t}\n"));
+    }
+    if o.monitor.safe_state_ticks > 0 {
+        out.push_str(&format!(
+            "  note: the output was in its safe state (zero force) for {} ticks of the move\n",
+            o.monitor.safe_state_ticks
         ));
     }
     if o.monitor.sensor_gaps > 0 {

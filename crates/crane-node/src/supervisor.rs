@@ -1,0 +1,341 @@
+//! The supervisor process loop: judge every sensor sample against the envelope, latch
+//! a trip, publish `supervisor[seq]` and wake the I/O process (docs/safety.md).
+//!
+//! One wake-up (on `sensor-ready`):
+//! 1. operator requests: an e-stop trips at once; a reset is kept pending and decided
+//!    on the next sample (it needs a state to judge);
+//! 2. new commands go into a ring indexed by tick, so each sample is judged with the
+//!    newest command that answers it or an earlier tick (never a later one);
+//! 3. every sensor sample that came in is judged in order (a backlog after a stall is
+//!    judged too, so the gap check sees what was lost);
+//! 4. the pending reset, if any, is accepted or refused against the newest sample;
+//! 5. the verdict for the newest sample is published and `answer` notified.
+//!
+//! The supervisor waits for nothing but sensor samples: it never depends on the
+//! controller's health to trip (a controller that stops answering trips the command
+//! age check). Nothing in the loop allocates, locks, logs or does file I/O.
+
+use crate::common::{NodeError, ProcessReport, join, realtime_config, scheduling, status_sample};
+use crane_config::Config;
+use crane_envelope::{Envelope, Latch, LatchState, Observation, ResetRefusal, TripCause, Verdict};
+use crane_ipc::{
+    CommandSample, NO_TICK, RequestSample, SensorSample, SupervisorSample, drain, notify,
+    process_kind, request_kind, send, sensor_flags, supervisor_state, trip_reason, wait,
+};
+use crane_tick::{Shutdown, TimingStats, enter_realtime, monotonic_ns};
+use std::time::Duration;
+
+/// How long one wait for a sample lasts before the loop looks at requests and the
+/// shutdown flag.
+const IDLE_WAIT: Duration = Duration::from_millis(20);
+
+/// Commands remembered by tick (more than `supervisor.max_command_age_ticks` allows).
+const RING: usize = 1024;
+
+/// The newest command answering each recent tick.
+struct Commands {
+    ring: [(u64, f64); RING],
+    newest: Option<(u64, f64)>,
+}
+
+impl Commands {
+    fn new() -> Self {
+        Commands {
+            ring: [(NO_TICK, 0.0); RING],
+            newest: None,
+        }
+    }
+
+    fn insert(&mut self, c: &CommandSample) {
+        self.ring[(c.seq % RING as u64) as usize] = (c.seq, c.force_n);
+        if self.newest.is_none_or(|(s, _)| c.seq >= s) {
+            self.newest = Some((c.seq, c.force_n));
+        }
+    }
+
+    /// The command to judge tick `seq` with: the newest answering `seq` or one of the
+    /// `max_age` ticks before it; if there is none, the newest seen (too old, or, if it
+    /// is newer than `seq`, placed just beyond the age limit: stale either way). `None`
+    /// before the controller's first answer.
+    fn for_tick(&self, seq: u64, max_age: u64) -> Option<(u64, f64)> {
+        let newest = self.newest?;
+        for age in 0..=max_age.min(RING as u64 - 1) {
+            let Some(tick) = seq.checked_sub(age) else {
+                break;
+            };
+            let slot = self.ring[(tick % RING as u64) as usize];
+            if slot.0 == tick {
+                return Some(slot);
+            }
+        }
+        if newest.0 <= seq {
+            Some(newest)
+        } else {
+            Some((seq.saturating_sub(max_age + 1), newest.1))
+        }
+    }
+}
+
+/// The operator requests for the supervisor since the last look.
+#[derive(Debug, Default, Clone, Copy)]
+struct Asked {
+    estop: bool,
+    reset: bool,
+    stop: bool,
+    report: bool,
+}
+
+fn asked(sub: &crane_ipc::Sub<RequestSample>) -> Result<Asked, NodeError> {
+    let mut a = Asked::default();
+    drain("request", sub, |q| {
+        if q.target_process != 0 && q.target_process != process_kind::SUPERVISOR {
+            return;
+        }
+        match q.kind {
+            request_kind::ESTOP => a.estop = true,
+            request_kind::RESET => a.reset = true,
+            request_kind::STOP => a.stop = true,
+            request_kind::REPORT => a.report = true,
+            _ => {}
+        }
+    })?;
+    Ok(a)
+}
+
+/// What the supervisor publishes about its latch, kept between ticks.
+#[derive(Debug, Default, Clone, Copy)]
+struct History {
+    resets: u32,
+    refusals: u32,
+    refusal: (u32, f64, f64),
+    estops: u32,
+}
+
+/// `(reason, value, limit)` of a trip cause.
+fn cause_fields(cause: TripCause) -> (u32, f64, f64) {
+    match cause {
+        TripCause::StartUp => (trip_reason::START_UP, 0.0, 0.0),
+        TripCause::EStop => (trip_reason::ESTOP, 0.0, 0.0),
+        TripCause::Envelope(v) => (v.check.code(), v.value, v.limit),
+    }
+}
+
+/// `(reason, value, limit)` of a refused reset.
+fn refusal_fields(r: ResetRefusal) -> (u32, f64, f64) {
+    match r {
+        ResetRefusal::Outside(v) => (v.check.code(), v.value, v.limit),
+        ResetRefusal::NotAtRest(what, value, limit) => {
+            let code = match what {
+                "speed" => trip_reason::NOT_AT_REST_SPEED,
+                "swing" => trip_reason::NOT_AT_REST_SWING,
+                _ => trip_reason::NOT_AT_REST_SWING_RATE,
+            };
+            (code, value, limit)
+        }
+        ResetRefusal::NoObservation => (trip_reason::NO_OBSERVATION, 0.0, 0.0),
+    }
+}
+
+/// The sample describing the latch after judging tick `seq`.
+fn verdict_sample(seq: u64, latch: &Latch, h: &History) -> SupervisorSample {
+    let (state, (reason, value, limit)) = match latch.state() {
+        LatchState::Armed => (supervisor_state::ARMED, (0, 0.0, 0.0)),
+        LatchState::Tripped(cause) => (supervisor_state::TRIPPED, cause_fields(cause)),
+    };
+    let (trip_seq, (last_reason, last_value, last_limit)) = match latch.last_trip() {
+        Some((cause, at)) => (at, cause_fields(cause)),
+        None => (NO_TICK, (0, 0.0, 0.0)),
+    };
+    let verdict = match latch.last_verdict() {
+        Some(Verdict::Outside(v)) => v.check.code(),
+        _ => 0,
+    };
+    SupervisorSample {
+        seq,
+        stamp_ns: monotonic_ns(),
+        state,
+        reason,
+        value,
+        limit,
+        trips: latch.trips(),
+        trip_seq,
+        last_reason,
+        refusal: h.refusal.0,
+        last_value,
+        last_limit,
+        refusal_value: h.refusal.1,
+        refusal_limit: h.refusal.2,
+        resets: h.resets,
+        refusals: h.refusals,
+        verdict,
+        estops: h.estops,
+    }
+}
+
+/// What the supervisor knows of tick `s`.
+fn observation(s: &SensorSample, command: Option<(u64, f64)>) -> Observation {
+    Observation {
+        seq: s.seq,
+        stamp_ns: s.stamp_ns,
+        x_m: s.x_m,
+        v_m_per_s: s.v_m_per_s,
+        theta_rad: s.theta_rad,
+        omega_rad_per_s: s.omega_rad_per_s,
+        applied_force_n: s.applied_force_n,
+        command,
+        hardware_stop: s.flags & sensor_flags::HARDWARE_STOP,
+    }
+}
+
+/// Run the supervisor of `config` until stopped (SIGINT/SIGTERM or a `stop` request).
+pub fn run_supervisor(config: &Config, shutdown: &Shutdown) -> Result<ProcessReport, NodeError> {
+    let rt = &config.runtime;
+    let process = process_kind::name(process_kind::SUPERVISOR);
+    let (rig, cleanup) = join(&rt.service_prefix, process)?;
+    // Taken first: a second supervisor on this rig stops here.
+    let verdict_pub = rig.supervisor()?.publisher(&rig)?;
+    let sensor_sub = rig.sensor()?.subscriber(256)?;
+    let command_sub = rig.command()?.subscriber(256)?;
+    let ready = rig.sensor_ready()?.listener()?;
+    let answer = rig.answer()?.notifier()?;
+    let request_sub = rig.request()?.subscriber(16)?;
+    let status_pub = rig.status()?.publisher(&rig)?;
+
+    let limits = config.supervisor.limits;
+    let max_age = limits.max_command_age_ticks;
+    let mut latch = Latch::new(Envelope::new(limits), config.supervisor.reset);
+    let mut commands = Box::new(Commands::new());
+    let mut history = History::default();
+
+    let guard = enter_realtime(process, &realtime_config(&rt.supervisor))?;
+    let (policy_now, sched) = scheduling(Some(guard.grant()));
+    tracing::info!(
+        prefix = rt.service_prefix,
+        scheduling = sched,
+        max_swing_deg = limits.max_swing_rad.to_degrees(),
+        x4_limit = limits.x4_limit(),
+        "{process} running, tripped until an operator's reset"
+    );
+
+    let mut stats = TimingStats::new();
+    let mut judged: u64 = 0;
+    let mut lost: u64 = 0;
+    let mut last: Option<u64> = None;
+    let mut reset_pending = false;
+    while !shutdown.requested() {
+        // Woken by a sample or by the idle timeout: either way, look at everything.
+        wait("sensor-ready", &ready, IDLE_WAIT)?;
+        let woke_ns = monotonic_ns();
+        let a = asked(&request_sub)?;
+        if a.stop {
+            break;
+        }
+        if a.estop {
+            latch.estop();
+            history.estops = history.estops.saturating_add(1);
+        }
+        reset_pending |= a.reset;
+        drain("command", &command_sub, |c| commands.insert(&c))?;
+        let mut newest: Option<u64> = None;
+        drain("sensor", &sensor_sub, |s| {
+            latch.observe(&observation(&s, commands.for_tick(s.seq, max_age)));
+            if let Some(l) = last
+                && s.seq > l + 1
+            {
+                lost += s.seq - l - 1;
+            }
+            last = Some(s.seq);
+            newest = Some(s.seq);
+            judged += 1;
+            stats.lateness.record_ns(woke_ns.saturating_sub(s.stamp_ns));
+        })?;
+        if newest.is_some() && reset_pending {
+            reset_pending = false;
+            match latch.reset() {
+                Ok(()) => history.resets = history.resets.saturating_add(1),
+                Err(r) => {
+                    history.refusals = history.refusals.saturating_add(1);
+                    history.refusal = refusal_fields(r);
+                }
+            }
+        }
+        // A verdict for the newest sample; with none new, only an e-stop is worth
+        // telling at once (on the last tick judged).
+        if let Some(seq) = newest.or(last.filter(|_| a.estop)) {
+            send(
+                "supervisor",
+                &verdict_pub,
+                verdict_sample(seq, &latch, &history),
+            )?;
+            notify("answer", &answer)?;
+            stats.compute.record_ns(monotonic_ns() - woke_ns);
+        }
+        if a.report {
+            let counters = crate::common::Counters {
+                ticks: judged,
+                overruns: 0,
+                missed: lost,
+            };
+            send(
+                "status",
+                &status_pub,
+                status_sample(process_kind::SUPERVISOR, policy_now, counters, &stats),
+            )?;
+        }
+    }
+    tracing::info!(
+        trips = latch.trips(),
+        resets = history.resets,
+        refusals = history.refusals,
+        "{process} stopping (the I/O process goes to its safe state without verdicts)"
+    );
+    Ok(ProcessReport {
+        process: process.to_string(),
+        scheduling: sched,
+        policy: policy_now,
+        ticks: judged,
+        overruns: 0,
+        missed: lost,
+        waiting: 0,
+        late: 0,
+        rejected: 0,
+        safe: 0,
+        cleaned_up: cleanup.removed,
+        timing: stats.summary(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cmd(seq: u64, force_n: f64) -> CommandSample {
+        CommandSample {
+            seq,
+            force_n,
+            ..CommandSample::default()
+        }
+    }
+
+    #[test]
+    fn each_tick_is_judged_with_the_newest_command_not_after_it() {
+        let mut c = Commands::new();
+        assert_eq!(
+            c.for_tick(5, 3),
+            None,
+            "before the controller's first answer"
+        );
+        for seq in [3, 4, 5, 6] {
+            c.insert(&cmd(seq, seq as f64));
+        }
+        assert_eq!(c.for_tick(5, 3), Some((5, 5.0)));
+        assert_eq!(c.for_tick(7, 3), Some((6, 6.0)));
+        // A backlog sample older than every remembered command: stale, not "answered".
+        let mut d = Commands::new();
+        d.insert(&cmd(100, 1.0));
+        let (answers, _) = d.for_tick(10, 3).unwrap();
+        assert!(10 - answers > 3);
+        // The controller stopped: the newest is too old and is reported as it is.
+        assert_eq!(c.for_tick(20, 3), Some((6, 6.0)));
+    }
+}

@@ -1,0 +1,339 @@
+//! `cranectl estop` and `cranectl reset`, and the supervisor's verdicts as operators
+//! read them (`status`, `run`). docs/safety.md.
+
+use crate::Failure;
+use crate::cli::RigSelect;
+use crane_envelope::Check;
+use crane_ipc::{
+    RequestSample, Rig, SupervisorSample, drain, process_kind, request_kind, send, sensor_flags,
+    supervisor_state, trip_reason,
+};
+use crane_tick::monotonic_ns;
+use serde::Serialize;
+use std::time::{Duration, Instant};
+
+/// How long to wait for the supervisor's first verdict, and for its answer.
+const ANSWER_TIMEOUT: Duration = Duration::from_secs(2);
+
+fn ipc(e: impl std::fmt::Display) -> Failure {
+    Failure::Runtime(e.to_string())
+}
+
+/// Publish one operator request.
+pub fn request(
+    publisher: &crane_ipc::Pub<RequestSample>,
+    kind: u32,
+    target_process: u32,
+) -> Result<(), Failure> {
+    send(
+        "request",
+        publisher,
+        RequestSample {
+            seq: 0,
+            stamp_ns: monotonic_ns(),
+            kind,
+            target_process,
+        },
+    )
+    .map_err(ipc)
+}
+
+/// The newest verdict waiting on `sub`, waiting up to `timeout` for one.
+pub fn latest(
+    sub: &crane_ipc::Sub<SupervisorSample>,
+    timeout: Duration,
+) -> Result<Option<SupervisorSample>, Failure> {
+    let until = Instant::now() + timeout;
+    loop {
+        let mut newest = None;
+        drain("supervisor", sub, |v| newest = Some(v)).map_err(ipc)?;
+        if newest.is_some() || Instant::now() >= until {
+            return Ok(newest);
+        }
+        std::thread::sleep(Duration::from_millis(1));
+    }
+}
+
+/// A reason code with its value and limit, in words and the units an operator reads.
+pub fn reason_text(code: u32, value: f64, limit: f64) -> String {
+    let deg = f64::to_degrees;
+    match code {
+        trip_reason::NONE => "none".into(),
+        trip_reason::START_UP => "start-up: armed by an operator's reset only".into(),
+        trip_reason::ESTOP => "operator e-stop".into(),
+        trip_reason::NOT_AT_REST_SPEED => {
+            format!("not at rest: trolley speed {value:.4} m/s above {limit} m/s")
+        }
+        trip_reason::NOT_AT_REST_SWING => format!(
+            "not at rest: swing {:.3} deg above {:.3} deg",
+            deg(value),
+            deg(limit)
+        ),
+        trip_reason::NOT_AT_REST_SWING_RATE => format!(
+            "not at rest: swing rate {:.3} deg/s above {:.3} deg/s",
+            deg(value),
+            deg(limit)
+        ),
+        trip_reason::NO_OBSERVATION => "no sensor sample seen yet".into(),
+        _ => match Check::from_code(code) {
+            Some(check) => check_text(check, value, limit),
+            None => format!("unknown reason {code} (value {value}, limit {limit})"),
+        },
+    }
+}
+
+fn check_text(check: Check, value: f64, limit: f64) -> String {
+    let name = check.name();
+    match check {
+        Check::NonFinite => {
+            const FIELDS: [&str; 6] = [
+                "x",
+                "x_dot",
+                "theta",
+                "theta_dot",
+                "applied force",
+                "commanded force",
+            ];
+            let field = FIELDS.get(value as usize).copied().unwrap_or("?");
+            format!("{name}: {field} is NaN or infinite")
+        }
+        Check::Swing => format!(
+            "{name}: {:.3} deg beyond {:.3} deg",
+            value.to_degrees(),
+            limit.to_degrees()
+        ),
+        Check::X4 => format!(
+            "{name}: |x4| = {:.4} m/s^2 at or beyond {limit:.4}",
+            value.abs()
+        ),
+        Check::RailLow | Check::RailHigh => format!("{name}: x = {value:.4} m beyond {limit} m"),
+        Check::StoppingDistance => {
+            format!("{name}: needs {value:.4} m to stop, {limit:.4} m left to the rail end")
+        }
+        Check::Force => format!("{name}: {value:.3} N beyond {limit} N"),
+        Check::HardwareStop => {
+            let flags = value as u32;
+            let mut inputs = Vec::new();
+            for (bit, what) in [
+                (sensor_flags::ESTOP_INPUT, "e-stop input"),
+                (sensor_flags::LIMIT_POSITIVE, "positive limit switch"),
+                (sensor_flags::LIMIT_NEGATIVE, "negative limit switch"),
+                (sensor_flags::DRIVE_ALARM, "drive alarm"),
+            ] {
+                if flags & bit != 0 {
+                    inputs.push(what);
+                }
+            }
+            format!("{name}: {}", inputs.join(", "))
+        }
+        Check::CommandStale => {
+            format!("{name}: the newest command is {value} ticks old, limit {limit}")
+        }
+        Check::SensorGap => format!("{name}: seq stepped by {value}, limit {limit}"),
+        Check::SensorClock => format!("{name}: stamp {value} ns not after {limit} ns"),
+    }
+}
+
+/// A verdict as `status --json` shows it.
+#[derive(Debug, Serialize)]
+pub struct SupervisorView {
+    pub seq: u64,
+    pub state: &'static str,
+    /// Why it is tripped (absent when armed).
+    pub reason: Option<String>,
+    pub trips: u64,
+    /// The latest trip, kept after a reset.
+    pub last_trip: Option<String>,
+    pub last_trip_tick: Option<u64>,
+    pub resets: u32,
+    pub refusals: u32,
+    pub last_refusal: Option<String>,
+    pub estops: u32,
+}
+
+impl From<&SupervisorSample> for SupervisorView {
+    fn from(v: &SupervisorSample) -> Self {
+        let armed = v.state == supervisor_state::ARMED;
+        SupervisorView {
+            seq: v.seq,
+            state: if armed { "armed" } else { "tripped" },
+            reason: (!armed).then(|| reason_text(v.reason, v.value, v.limit)),
+            trips: v.trips,
+            last_trip: (v.trip_seq != crane_ipc::NO_TICK)
+                .then(|| reason_text(v.last_reason, v.last_value, v.last_limit)),
+            last_trip_tick: (v.trip_seq != crane_ipc::NO_TICK).then_some(v.trip_seq),
+            resets: v.resets,
+            refusals: v.refusals,
+            last_refusal: (v.refusals > 0)
+                .then(|| reason_text(v.refusal, v.refusal_value, v.refusal_limit)),
+            estops: v.estops,
+        }
+    }
+}
+
+/// The supervisor lines of `status`.
+pub fn supervisor_text(v: Option<&SupervisorView>) -> String {
+    let Some(v) = v else {
+        return "  supervisor: no verdict (none running, or no I/O process ticking): the I/O \
+                process holds its safe state\n"
+            .into();
+    };
+    let mut out = match &v.reason {
+        None => format!("  supervisor[{}]: ARMED\n", v.seq),
+        Some(r) => format!("  supervisor[{}]: TRIPPED, {r}\n", v.seq),
+    };
+    out.push_str(&format!(
+        "    {} trips, {} resets accepted, {} refused, {} e-stops\n",
+        v.trips, v.resets, v.refusals, v.estops
+    ));
+    if let (Some(t), Some(k)) = (&v.last_trip, v.last_trip_tick) {
+        out.push_str(&format!("    last trip at tick {k}: {t}\n"));
+    }
+    if let Some(r) = &v.last_refusal {
+        out.push_str(&format!("    last refused reset: {r}\n"));
+    }
+    out
+}
+
+/// What came of a reset.
+pub enum ResetOutcome {
+    /// Accepted: the verdict that shows it.
+    Armed(SupervisorSample),
+    /// Refused: the verdict with the reason.
+    Refused(SupervisorSample),
+}
+
+/// Ask the supervisor whose verdict `baseline` is for a reset, and wait for its answer.
+pub fn reset_supervisor(
+    request_pub: &crane_ipc::Pub<RequestSample>,
+    sub: &crane_ipc::Sub<SupervisorSample>,
+    baseline: &SupervisorSample,
+) -> Result<ResetOutcome, Failure> {
+    request(request_pub, request_kind::RESET, process_kind::SUPERVISOR)?;
+    let until = Instant::now() + ANSWER_TIMEOUT;
+    while Instant::now() < until {
+        let mut answer = None;
+        drain("supervisor", sub, |v| {
+            if answer.is_none() {
+                if v.resets > baseline.resets {
+                    answer = Some(ResetOutcome::Armed(v));
+                } else if v.refusals > baseline.refusals {
+                    answer = Some(ResetOutcome::Refused(v));
+                }
+            }
+        })
+        .map_err(ipc)?;
+        if let Some(a) = answer {
+            return Ok(a);
+        }
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    Err(Failure::Runtime(format!(
+        "the supervisor did not answer the reset within {} s (is the I/O process ticking?)",
+        ANSWER_TIMEOUT.as_secs()
+    )))
+}
+
+fn open(rig: &RigSelect, name: &str) -> Result<(String, Rig), Failure> {
+    let prefix = crate::operate::prefix(rig)?;
+    let (rig, _) = Rig::open(&prefix, name).map_err(ipc)?;
+    Ok((prefix, rig))
+}
+
+/// `cranectl estop`: trip the supervisor at once, then confirm.
+pub fn estop(args: &RigSelect) -> Result<(), Failure> {
+    let (prefix, rig) = open(args, "cranectl-estop")?;
+    let sub = rig.supervisor().map_err(ipc)?.subscriber(64).map_err(ipc)?;
+    let request_pub = rig.request().map_err(ipc)?.publisher(&rig).map_err(ipc)?;
+    let sent_ns = monotonic_ns();
+    request(&request_pub, request_kind::ESTOP, process_kind::SUPERVISOR)?;
+    let until = Instant::now() + ANSWER_TIMEOUT;
+    let mut resent = false;
+    while Instant::now() < until {
+        let mut confirmed = None;
+        drain("supervisor", &sub, |v| {
+            if v.stamp_ns > sent_ns && v.state == supervisor_state::TRIPPED && v.estops > 0 {
+                confirmed = Some(v);
+            }
+        })
+        .map_err(ipc)?;
+        if let Some(v) = confirmed {
+            println!(
+                "e-stop: the supervisor on prefix {prefix} is TRIPPED at tick {} ({}); the I/O \
+                 process holds its safe state. `cranectl reset` re-arms once the crane is at rest.",
+                v.seq,
+                reason_text(v.reason, v.value, v.limit)
+            );
+            return Ok(());
+        }
+        if !resent && Instant::now() + ANSWER_TIMEOUT / 2 > until {
+            // A supervisor that connected to the request channel just now may have
+            // missed the first one.
+            request(&request_pub, request_kind::ESTOP, process_kind::SUPERVISOR)?;
+            resent = true;
+        }
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    Err(Failure::Runtime(format!(
+        "no supervisor on prefix {prefix:?} confirmed the e-stop within {} s; without \
+         verdicts the I/O process holds its safe state, but check the rig",
+        ANSWER_TIMEOUT.as_secs()
+    )))
+}
+
+/// `cranectl reset`: re-arm the supervisor if the state allows; otherwise say why not.
+pub fn reset(args: &RigSelect) -> Result<(), Failure> {
+    let (prefix, rig) = open(args, "cranectl-reset")?;
+    let sub = rig.supervisor().map_err(ipc)?.subscriber(64).map_err(ipc)?;
+    let request_pub = rig.request().map_err(ipc)?.publisher(&rig).map_err(ipc)?;
+    let Some(baseline) = latest(&sub, ANSWER_TIMEOUT)? else {
+        return Err(Failure::Runtime(format!(
+            "no supervisor verdict on prefix {prefix:?} within {} s: is crane-supervisor \
+             running, and the I/O process ticking?",
+            ANSWER_TIMEOUT.as_secs()
+        )));
+    };
+    match reset_supervisor(&request_pub, &sub, &baseline)? {
+        ResetOutcome::Armed(v) => {
+            println!("supervisor on prefix {prefix}: ARMED at tick {}", v.seq);
+            Ok(())
+        }
+        ResetOutcome::Refused(v) => Err(Failure::Runtime(format!(
+            "reset refused by the supervisor on prefix {prefix}: {}",
+            reason_text(v.refusal, v.refusal_value, v.refusal_limit)
+        ))),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reasons_read_in_the_operators_units() {
+        let swing = Check::Swing.code();
+        assert_eq!(
+            reason_text(swing, 12f64.to_radians(), 10f64.to_radians()),
+            "swing angle: 12.000 deg beyond 10.000 deg"
+        );
+        assert_eq!(
+            reason_text(Check::NonFinite.code(), 2.0, f64::MAX),
+            "non-finite value: theta is NaN or infinite"
+        );
+        assert_eq!(
+            reason_text(
+                Check::HardwareStop.code(),
+                f64::from(sensor_flags::ESTOP_INPUT),
+                0.0
+            ),
+            "hardware stop input: e-stop input"
+        );
+        assert!(reason_text(trip_reason::NOT_AT_REST_SWING, 0.02, 0.01).contains("deg above"));
+        for code in crane_envelope::ALL.map(Check::code) {
+            assert!(
+                !reason_text(code, 1.0, 2.0).starts_with("unknown"),
+                "{code}"
+            );
+        }
+    }
+}
