@@ -5,107 +5,13 @@
 //! processes do (bit-for-bit equality, zero force after a fault, refusals), with tick
 //! counts rather than durations wherever a bound is needed.
 
-use crane_ipc::{CommandSample, NO_COMMAND, Rig, SensorSample, drain, sensor_flags};
+mod support;
+
+use crane_ipc::{NO_COMMAND, sensor_flags};
 use serde_json::Value;
-use std::path::PathBuf;
-use std::process::{Child, Command, Output, Stdio};
-use std::sync::{Mutex, MutexGuard};
-use std::time::{Duration, Instant};
-
-const CRANECTL: &str = env!("CARGO_BIN_EXE_cranectl");
-const SIM: &str = env!("CARGO_BIN_EXE_crane-sim");
-const CONTROLLER: &str = env!("CARGO_BIN_EXE_crane-controller");
-
-/// One rig at a time: on two cores, parallel rigs at SCHED_FIFO would make each
-/// other's timing (and so the real-time metrics) a matter of luck.
-fn one_rig_at_a_time() -> MutexGuard<'static, ()> {
-    static LOCK: Mutex<()> = Mutex::new(());
-    LOCK.lock().unwrap_or_else(|e| e.into_inner())
-}
-
-fn prefix(test: &str) -> String {
-    format!("sys-{}-{test}", std::process::id())
-}
-
-fn tmp(name: &str) -> PathBuf {
-    std::env::temp_dir().join(format!("crane-rig-test-{}-{name}", std::process::id()))
-}
-
-fn cranectl(args: &[&str]) -> Output {
-    Command::new(CRANECTL)
-        .args(args)
-        .output()
-        .expect("cranectl runs")
-}
-
-fn ok(out: &Output) -> String {
-    assert!(
-        out.status.success(),
-        "exit {:?}\nstdout:\n{}\nstderr:\n{}",
-        out.status,
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8_lossy(&out.stdout).into_owned()
-}
-
-/// Child processes killed when the test ends, pass or fail.
-#[derive(Default)]
-struct Procs(Vec<(&'static str, Child)>);
-
-impl Procs {
-    fn start(&mut self, name: &'static str, bin: &str, args: &[&str]) -> usize {
-        let child = Command::new(bin)
-            .args(args)
-            .stdin(Stdio::null())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .expect("process starts");
-        self.0.push((name, child));
-        self.0.len() - 1
-    }
-
-    fn child(&mut self, i: usize) -> &mut Child {
-        &mut self.0[i].1
-    }
-
-    fn signal(&mut self, i: usize, sig: nix::sys::signal::Signal) {
-        let pid = nix::unistd::Pid::from_raw(self.0[i].1.id() as i32);
-        nix::sys::signal::kill(pid, sig).expect("signal sent");
-    }
-}
-
-impl Drop for Procs {
-    /// SIGTERM first, so each process leaves the rig cleanly (no stale iceoryx2 node);
-    /// SIGKILL only for one that has not stopped within 5 s.
-    fn drop(&mut self) {
-        for (_, c) in &mut self.0 {
-            let pid = nix::unistd::Pid::from_raw(c.id() as i32);
-            let _ = nix::sys::signal::kill(pid, nix::sys::signal::Signal::SIGTERM);
-        }
-        let end = Instant::now() + Duration::from_secs(5);
-        for (_, c) in &mut self.0 {
-            while Instant::now() < end && matches!(c.try_wait(), Ok(None)) {
-                std::thread::sleep(Duration::from_millis(5));
-            }
-            let _ = c.kill();
-            let _ = c.wait();
-        }
-    }
-}
-
-/// Wait until `f` holds, up to `timeout`.
-fn until(timeout: Duration, mut f: impl FnMut() -> bool) -> bool {
-    let end = Instant::now() + timeout;
-    while Instant::now() < end {
-        if f() {
-            return true;
-        }
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    false
-}
+use std::process::Command;
+use std::time::Duration;
+use support::*;
 
 fn metrics_of(json: &Value) -> Value {
     let mut m = serde_json::Map::new();
@@ -159,6 +65,10 @@ fn lockstep_over_the_processes_equals_the_offline_simulation_bit_for_bit() {
             "cranectl lost samples: {rig}"
         );
         assert_eq!(rig["monitor"]["ticks_without_command"], 0, "{rig}");
+        assert_eq!(
+            rig["monitor"]["safe_state_ticks"], 0,
+            "armed from tick 0: {rig}"
+        );
         assert_eq!(metrics_of(&rig), metrics_of(&offline), "{controller}");
         let a = std::fs::read_to_string(&offline_csv).unwrap();
         let b = std::fs::read_to_string(&rig_csv).unwrap();
@@ -251,38 +161,6 @@ fn a_real_time_run_reaches_the_target_like_the_offline_run() {
     );
 }
 
-/// A subscriber of the rig for the test itself.
-struct Watch {
-    _rig: Rig,
-    sensor: crane_ipc::Sub<SensorSample>,
-    command: crane_ipc::Sub<CommandSample>,
-}
-
-impl Watch {
-    fn new(prefix: &str) -> Watch {
-        let (rig, _) = Rig::open(prefix, "test-watch").unwrap();
-        let sensor = rig.sensor().unwrap().subscriber(2048).unwrap();
-        let command = rig.command().unwrap().subscriber(2048).unwrap();
-        Watch {
-            _rig: rig,
-            sensor,
-            command,
-        }
-    }
-
-    fn sensors(&self) -> Vec<SensorSample> {
-        let mut v = Vec::new();
-        drain("sensor", &self.sensor, |s| v.push(s)).unwrap();
-        v
-    }
-
-    fn commands(&self) -> Vec<CommandSample> {
-        let mut v = Vec::new();
-        drain("command", &self.command, |c| v.push(c)).unwrap();
-        v
-    }
-}
-
 /// SIGKILL of the controller mid-move: the simulator goes to zero force within the
 /// staleness limit (3 ticks), keeps ticking, and a new controller is picked up without
 /// restarting it (the dead one's iceoryx2 resources are removed by the new one).
@@ -291,17 +169,10 @@ fn a_killed_controller_means_zero_force_and_a_restarted_one_is_picked_up() {
     let _one = one_rig_at_a_time();
     let p = prefix("kill");
     let mut procs = Procs::default();
-    let sim = procs.start("crane-sim", SIM, &["--prefix", &p]);
     let watch = Watch::new(&p);
+    let rig = start_rig(&mut procs, &p, None);
+    let (sim, ctl) = (rig.sim, rig.controller);
     let controller_args = ["--prefix", p.as_str()];
-    let ctl = procs.start("crane-controller", CONTROLLER, &controller_args);
-    assert!(
-        until(Duration::from_secs(20), || watch
-            .commands()
-            .iter()
-            .any(|c| c.seq > 0)),
-        "the controller never answered"
-    );
     ok(&cranectl(&["move", "0.4", "--prefix", &p]));
     // Let the move get going: a few hundred ticks of non-zero force.
     let mut moving = 0;
@@ -357,22 +228,31 @@ fn a_killed_controller_means_zero_force_and_a_restarted_one_is_picked_up() {
         "the simulator must keep running"
     );
 
-    // A new controller on the same prefix is picked up by the running simulator.
+    // A new controller on the same prefix is picked up by the running simulator: its
+    // commands are fresh again. They move nothing: the supervisor latched the dead
+    // controller's silence, and only an operator's reset re-arms it.
     let ctl2 = procs.start("crane-controller", CONTROLLER, &controller_args);
-    let mut fresh_again = false;
+    let mut fresh_again = Vec::new();
     assert!(
         until(Duration::from_secs(20), || {
-            fresh_again |= watch
-                .sensors()
-                .iter()
-                .any(|s| s.flags & sensor_flags::FORCE_HELD_ZERO == 0 && s.missed_in_a_row == 0);
-            fresh_again
+            fresh_again.extend(watch.sensors().into_iter().filter(|s| {
+                s.flags & sensor_flags::FORCE_HELD_ZERO == 0 && s.missed_in_a_row == 0
+            }));
+            fresh_again.len() > 50
         }),
-        "the restarted controller's commands were never applied"
+        "the restarted controller's commands were never taken"
     );
-    // Stop both cleanly; the new controller reports the dead node it removed.
+    for s in &fresh_again {
+        assert_ne!(s.flags & sensor_flags::SAFE_STATE, 0, "tick {}", s.seq);
+        assert_eq!(s.applied_force_n, 0.0, "tick {}", s.seq);
+    }
+    let v = watch.verdicts().last().copied().expect("verdicts");
+    assert_eq!(v.state, crane_ipc::supervisor_state::TRIPPED);
+    assert_eq!(v.reason, crane_envelope::Check::CommandStale.code());
+    // Stop everything cleanly; the new controller reports the dead node it removed.
     procs.signal(ctl2, nix::sys::signal::Signal::SIGTERM);
     procs.signal(sim, nix::sys::signal::Signal::SIGTERM);
+    procs.signal(rig.supervisor, nix::sys::signal::Signal::SIGTERM);
     let out2 = std::mem::take(&mut procs.0);
     let mut reports = Vec::new();
     for (name, child) in out2 {
@@ -386,26 +266,6 @@ fn a_killed_controller_means_zero_force_and_a_restarted_one_is_picked_up() {
     // The dead controller's node is gone: the restarted one (or iceoryx2 on its behalf)
     // removed it when it took the command publisher.
     assert_eq!(dead_nodes(&dead_name), 0);
-}
-
-/// Dead iceoryx2 nodes of this name.
-fn dead_nodes(name: &str) -> usize {
-    use iceoryx2::node::NodeView;
-    use iceoryx2::prelude::*;
-    let mut dead = 0;
-    Node::<ipc::Service>::list(Config::global_config(), |state| {
-        if let NodeState::Dead(view) = &state
-            && view
-                .details()
-                .as_ref()
-                .is_some_and(|d| d.name().as_str() == name)
-        {
-            dead += 1;
-        }
-        CallbackProgression::Continue
-    })
-    .unwrap();
-    dead
 }
 
 /// A second simulator on a running rig's prefix is refused, naming the first.
@@ -443,12 +303,8 @@ fn status_shows_the_running_rig_and_move_changes_the_target() {
     let _one = one_rig_at_a_time();
     let p = prefix("status");
     let mut procs = Procs::default();
-    procs.start("crane-sim", SIM, &["--prefix", &p]);
-    procs.start("crane-controller", CONTROLLER, &["--prefix", &p]);
     let watch = Watch::new(&p);
-    assert!(until(Duration::from_secs(20), || !watch
-        .commands()
-        .is_empty()));
+    start_rig(&mut procs, &p, None);
 
     let status: Value =
         serde_json::from_str(&ok(&cranectl(&["status", "--prefix", &p, "--json"]))).unwrap();
@@ -458,7 +314,12 @@ fn status_shows_the_running_rig_and_move_changes_the_target() {
         .iter()
         .map(|p| p["process"].as_str().unwrap())
         .collect();
-    assert_eq!(names, ["crane-controller", "crane-sim"], "{status}");
+    assert_eq!(
+        names,
+        ["crane-controller", "crane-sim", "crane-supervisor"],
+        "{status}"
+    );
+    assert_eq!(status["supervisor"]["state"], "armed", "{status}");
     for proc in status["processes"].as_array().unwrap() {
         assert!(proc["report"]["ticks"].as_u64().unwrap() > 0, "{proc}");
     }
@@ -475,6 +336,7 @@ fn status_shows_the_running_rig_and_move_changes_the_target() {
     let text = ok(&cranectl(&["status", "--prefix", &p]));
     assert!(text.contains("crane-sim"), "{text}");
     assert!(text.contains("toward 0.2500 m"), "{text}");
+    assert!(text.contains("supervisor["), "{text}");
 
     // A move with nothing to follow it is refused.
     let out = cranectl(&["move", "0.1", "--prefix", &prefix("nobody")]);

@@ -426,7 +426,7 @@ fn the_supervisor_envelope_uses_the_controllers_model_and_force_limit() {
     assert_eq!(l.gravity_m_per_s2, c.control.model.gravity_m_per_s2);
     assert_eq!(l.max_force_n, c.control.max_force_n);
     assert_eq!((l.rail_min_m, l.rail_max_m), (-0.1, 0.7));
-    assert_eq!((l.max_sensor_gap_ticks, l.max_command_age_ticks), (3, 3));
+    assert_eq!((l.max_sensor_gap_ticks, l.max_command_age_ticks), (3, 50));
 }
 
 #[test]

@@ -29,6 +29,9 @@ use std::time::Duration;
 /// shutdown flag.
 const IDLE_WAIT: Duration = Duration::from_millis(20);
 
+/// Sensor samples the supervisor's subscriber holds.
+const SENSOR_BUFFER: usize = 32;
+
 /// Commands remembered by tick (more than `supervisor.max_command_age_ticks` allows).
 const RING: usize = 1024;
 
@@ -194,7 +197,9 @@ pub fn run_supervisor(config: &Config, shutdown: &Shutdown) -> Result<ProcessRep
     let (rig, cleanup) = join(&rt.service_prefix, process)?;
     // Taken first: a second supervisor on this rig stops here.
     let verdict_pub = rig.supervisor()?.publisher(&rig)?;
-    let sensor_sub = rig.sensor()?.subscriber(256)?;
+    // Small on purpose: a supervisor stalled for more than about SENSOR_BUFFER ticks
+    // loses samples, and the gap trips it when it resumes (docs/safety.md).
+    let sensor_sub = rig.sensor()?.subscriber(SENSOR_BUFFER)?;
     let command_sub = rig.command()?.subscriber(256)?;
     let ready = rig.sensor_ready()?.listener()?;
     let answer = rig.answer()?.notifier()?;

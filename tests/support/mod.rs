@@ -1,0 +1,202 @@
+//! What the system tests share: the real binaries, processes killed on drop, a
+//! subscriber of the rig for the test itself, and starting a whole rig (simulator,
+//! supervisor, controller) armed like an operator would.
+
+#![allow(dead_code)] // each test binary uses a different part
+
+use crane_ipc::{CommandSample, Rig, SensorSample, SupervisorSample, drain};
+use std::path::PathBuf;
+use std::process::{Child, Command, Output, Stdio};
+use std::sync::{Mutex, MutexGuard};
+use std::time::{Duration, Instant};
+
+pub const CRANECTL: &str = env!("CARGO_BIN_EXE_cranectl");
+pub const SIM: &str = env!("CARGO_BIN_EXE_crane-sim");
+pub const SUPERVISOR: &str = env!("CARGO_BIN_EXE_crane-supervisor");
+pub const CONTROLLER: &str = env!("CARGO_BIN_EXE_crane-controller");
+
+/// One rig at a time: on two cores, parallel rigs at SCHED_FIFO would make each
+/// other's timing (and so the real-time metrics) a matter of luck.
+pub fn one_rig_at_a_time() -> MutexGuard<'static, ()> {
+    static LOCK: Mutex<()> = Mutex::new(());
+    LOCK.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+pub fn prefix(test: &str) -> String {
+    format!("sys-{}-{test}", std::process::id())
+}
+
+pub fn tmp(name: &str) -> PathBuf {
+    std::env::temp_dir().join(format!("crane-rig-test-{}-{name}", std::process::id()))
+}
+
+pub fn cranectl(args: &[&str]) -> Output {
+    Command::new(CRANECTL)
+        .args(args)
+        .output()
+        .expect("cranectl runs")
+}
+
+pub fn ok(out: &Output) -> String {
+    assert!(
+        out.status.success(),
+        "exit {:?}\nstdout:\n{}\nstderr:\n{}",
+        out.status,
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+/// Child processes killed when the test ends, pass or fail.
+#[derive(Default)]
+pub struct Procs(pub Vec<(&'static str, Child)>);
+
+impl Procs {
+    pub fn start(&mut self, name: &'static str, bin: &str, args: &[&str]) -> usize {
+        let child = Command::new(bin)
+            .args(args)
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("process starts");
+        self.0.push((name, child));
+        self.0.len() - 1
+    }
+
+    pub fn child(&mut self, i: usize) -> &mut Child {
+        &mut self.0[i].1
+    }
+
+    pub fn signal(&mut self, i: usize, sig: nix::sys::signal::Signal) {
+        let pid = nix::unistd::Pid::from_raw(self.0[i].1.id() as i32);
+        nix::sys::signal::kill(pid, sig).expect("signal sent");
+    }
+}
+
+impl Drop for Procs {
+    /// SIGTERM first, so each process leaves the rig cleanly (no stale iceoryx2 node);
+    /// SIGKILL only for one that has not stopped within 5 s.
+    fn drop(&mut self) {
+        for (_, c) in &mut self.0 {
+            let pid = nix::unistd::Pid::from_raw(c.id() as i32);
+            let _ = nix::sys::signal::kill(pid, nix::sys::signal::Signal::SIGTERM);
+        }
+        let end = Instant::now() + Duration::from_secs(5);
+        for (_, c) in &mut self.0 {
+            while Instant::now() < end && matches!(c.try_wait(), Ok(None)) {
+                std::thread::sleep(Duration::from_millis(5));
+            }
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+    }
+}
+
+/// Wait until `f` holds, up to `timeout`.
+pub fn until(timeout: Duration, mut f: impl FnMut() -> bool) -> bool {
+    let end = Instant::now() + timeout;
+    while Instant::now() < end {
+        if f() {
+            return true;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    false
+}
+
+/// A subscriber of the rig for the test itself.
+pub struct Watch {
+    _rig: Rig,
+    sensor: crane_ipc::Sub<SensorSample>,
+    command: crane_ipc::Sub<CommandSample>,
+    verdict: crane_ipc::Sub<SupervisorSample>,
+}
+
+impl Watch {
+    pub fn new(prefix: &str) -> Watch {
+        let (rig, _) = Rig::open(prefix, "test-watch").unwrap();
+        let sensor = rig.sensor().unwrap().subscriber(2048).unwrap();
+        let command = rig.command().unwrap().subscriber(2048).unwrap();
+        let verdict = rig.supervisor().unwrap().subscriber(2048).unwrap();
+        Watch {
+            _rig: rig,
+            sensor,
+            command,
+            verdict,
+        }
+    }
+
+    pub fn sensors(&self) -> Vec<SensorSample> {
+        let mut v = Vec::new();
+        drain("sensor", &self.sensor, |s| v.push(s)).unwrap();
+        v
+    }
+
+    pub fn commands(&self) -> Vec<CommandSample> {
+        let mut v = Vec::new();
+        drain("command", &self.command, |c| v.push(c)).unwrap();
+        v
+    }
+
+    pub fn verdicts(&self) -> Vec<SupervisorSample> {
+        let mut v = Vec::new();
+        drain("supervisor", &self.verdict, |s| v.push(s)).unwrap();
+        v
+    }
+}
+
+/// Dead iceoryx2 nodes of this name.
+pub fn dead_nodes(name: &str) -> usize {
+    use iceoryx2::node::NodeView;
+    use iceoryx2::prelude::*;
+    let mut dead = 0;
+    Node::<ipc::Service>::list(Config::global_config(), |state| {
+        if let NodeState::Dead(view) = &state
+            && view
+                .details()
+                .as_ref()
+                .is_some_and(|d| d.name().as_str() == name)
+        {
+            dead += 1;
+        }
+        CallbackProgression::Continue
+    })
+    .unwrap();
+    dead
+}
+
+/// The indices of a whole rig's processes in [`Procs`].
+pub struct RigProcs {
+    pub sim: usize,
+    pub supervisor: usize,
+    pub controller: usize,
+}
+
+/// Start the simulator, the supervisor and the controller on `prefix` (with `config`,
+/// if given), wait until the controller answers, and arm the supervisor with
+/// `cranectl reset`, as an operator would.
+pub fn start_rig(procs: &mut Procs, prefix: &str, config: Option<&str>) -> RigProcs {
+    let mut args = vec!["--prefix", prefix];
+    if let Some(c) = config {
+        args.extend(["--config", c]);
+    }
+    let sim = procs.start("crane-sim", SIM, &args);
+    let supervisor = procs.start("crane-supervisor", SUPERVISOR, &args);
+    let controller = procs.start("crane-controller", CONTROLLER, &args);
+    let watch = Watch::new(prefix);
+    assert!(
+        until(Duration::from_secs(30), || watch
+            .commands()
+            .iter()
+            .any(|c| c.seq > 0)),
+        "the controller never answered"
+    );
+    ok(&cranectl(&["reset", "--prefix", prefix]));
+    RigProcs {
+        sim,
+        supervisor,
+        controller,
+    }
+}
