@@ -45,6 +45,7 @@ fn main() -> ExitCode {
     let mut device = SimDevice::with_faults(
         SimulatedCrane::new(config.plant_model(), config.plant.initial, &config.sensors),
         config.faults,
+        config.simulation.safe_state_brake_n,
     );
     let opts = IoOptions {
         mode: match args.mode {

@@ -63,6 +63,9 @@ pub struct PlantConfig {
 pub struct SimulationConfig {
     /// RK4 steps per control period, `1..=1000`.
     pub rk4_substeps: u32,
+    /// The simulated trolley brake in the I/O device's safe state: Coulomb friction
+    /// added to the rail's, N, `0..=1000`.
+    pub safe_state_brake_n: f64,
 }
 
 /// `[metrics]`.
@@ -926,6 +929,11 @@ pub(crate) fn validate(raw: &RawConfig, source_name: &str) -> Result<Config, Con
         disturbance: c.disturbance(&p.disturbance),
     };
     let simulation = SimulationConfig {
+        safe_state_brake_n: c.f(
+            "simulation.safe_state_brake_n",
+            raw.simulation.safe_state_brake_n,
+            closed(0.0, 1000.0),
+        ),
         rk4_substeps: c.int(
             "simulation.rk4_substeps",
             raw.simulation.rk4_substeps,

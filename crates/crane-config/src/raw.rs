@@ -97,6 +97,7 @@ pub enum RawDisturbance {
 #[allow(missing_docs)]
 pub struct RawSimulation {
     pub rk4_substeps: i64,
+    pub safe_state_brake_n: f64,
 }
 
 /// `[sensors]`.

@@ -40,30 +40,46 @@ pub trait IoDevice {
     fn process_kind(&self) -> u32;
 }
 
-/// The simulated crane as an I/O device, with the faults of `[faults]` injected.
+/// The simulated crane as an I/O device, with the faults of `[faults]` injected and a
+/// trolley brake that holds while the output is in its safe state.
 #[derive(Debug, Clone)]
 pub struct SimDevice {
     crane: SimulatedCrane,
     faults: Faults,
+    /// The rail's own Coulomb friction, and the brake's, N.
+    rail_coulomb_n: f64,
+    brake_n: f64,
     /// The tick of the next `read` (the tick of the last read is one less).
     next_tick: u64,
     enabled: bool,
 }
 
 impl SimDevice {
-    /// Wrap a simulated crane, with no fault.
+    /// Wrap a simulated crane, with no fault and no brake.
     pub fn new(crane: SimulatedCrane) -> Self {
-        Self::with_faults(crane, Faults::default())
+        Self::with_faults(crane, Faults::default(), 0.0)
     }
 
-    /// Wrap a simulated crane and inject `faults`.
-    pub fn with_faults(crane: SimulatedCrane, faults: Faults) -> Self {
-        SimDevice {
+    /// Wrap a simulated crane, inject `faults`, and brake the trolley with `brake_n` of
+    /// Coulomb friction (on top of the rail's) while in the safe state, which it starts
+    /// in.
+    pub fn with_faults(crane: SimulatedCrane, faults: Faults, brake_n: f64) -> Self {
+        let rail_coulomb_n = crane.plant().friction.coulomb_n;
+        let mut d = SimDevice {
             crane,
             faults,
+            rail_coulomb_n,
+            brake_n,
             next_tick: 0,
-            enabled: false,
-        }
+            enabled: true,
+        };
+        let Ok(()) = d.safe_state();
+        d
+    }
+
+    fn brake(&mut self, on: bool) {
+        let extra = if on { self.brake_n } else { 0.0 };
+        self.crane.plant_mut().friction.coulomb_n = self.rail_coulomb_n + extra;
     }
 
     /// The simulated crane.
@@ -126,14 +142,16 @@ impl IoDevice for SimDevice {
     }
 
     fn safe_state(&mut self) -> Result<(), Never> {
-        // The simulated actuator holds whatever the next `apply` says (zero in the safe
-        // state); the flag only records the servo's state.
+        // The force is whatever the next `apply` says (zero in the safe state); the
+        // brake engages.
         self.enabled = false;
+        self.brake(true);
         Ok(())
     }
 
     fn enable(&mut self) -> Result<(), Never> {
         self.enabled = true;
+        self.brake(false);
         Ok(())
     }
 
@@ -152,7 +170,33 @@ mod tests {
         SimDevice::with_faults(
             SimulatedCrane::new(c.plant_model(), c.plant.initial, &c.sensors),
             faults,
+            0.0,
         )
+    }
+
+    #[test]
+    fn the_brake_holds_in_the_safe_state_only() {
+        let c = Config::default_sim();
+        let crane = SimulatedCrane::new(
+            c.plant_model(),
+            crane_plant::State {
+                v_m_per_s: 0.3,
+                ..crane_plant::State::REST
+            },
+            &c.sensors,
+        );
+        let mut braked = SimDevice::with_faults(crane.clone(), Faults::default(), 10.0);
+        let mut free = SimDevice::with_faults(crane, Faults::default(), 10.0);
+        free.enable().unwrap();
+        for _ in 0..200 {
+            braked.apply(0.0).unwrap();
+            free.apply(0.0).unwrap();
+        }
+        // 10 N on 2.8 kg stops 0.3 m/s in about 85 ms; the rail's 1 N alone does not.
+        assert!(braked.crane().state().v_m_per_s.abs() < 0.005);
+        let v_free = free.crane().state().v_m_per_s;
+        assert!(v_free > 0.1, "{v_free}");
+        assert!(!braked.enabled() && free.enabled());
     }
 
     #[test]

@@ -90,6 +90,11 @@ impl SimulatedCrane {
         &self.plant
     }
 
+    /// The plant, to change what the hardware around it does (the I/O device's brake).
+    pub fn plant_mut(&mut self) -> &mut Plant {
+        &mut self.plant
+    }
+
     /// Back to the initial state at tick 0 (sensors reset and re-seeded).
     pub fn reset(&mut self) {
         self.state = self.initial;
