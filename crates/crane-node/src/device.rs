@@ -179,9 +179,9 @@ mod tests {
         let c = Config::default_sim();
         let crane = SimulatedCrane::new(
             c.plant_model(),
-            crane_plant::State {
+            State {
                 v_m_per_s: 0.3,
-                ..crane_plant::State::REST
+                ..State::REST
             },
             &c.sensors,
         );
