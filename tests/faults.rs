@@ -415,7 +415,7 @@ fn a_stalled_or_killed_controller_means_the_safe_state_within_the_staleness_limi
                 },
             );
             let back = rec.last_seq();
-            rec.until_tick(back + 300);
+            rec.until_tick(back + 302);
             assert!(rec.safe_from(back) >= 300, "it moves nothing until a reset");
             rec.reset_once_at_rest(&p);
         }

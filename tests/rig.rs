@@ -375,3 +375,24 @@ fn sigterm_stops_the_simulator_cleanly_with_a_report() {
     let last = watch.sensors().last().copied().expect("the closing sample");
     assert_ne!(last.flags & sensor_flags::FINAL, 0);
 }
+
+/// `cranectl run --no-arm` leaves the supervisor tripped, as on the rig: the run
+/// completes, every tick of it in the safe state, and the trolley does not move.
+#[test]
+fn a_run_without_arming_moves_nothing() {
+    let _one = one_rig_at_a_time();
+    let p = prefix("no-arm");
+    let rig: Value = serde_json::from_str(&ok(&cranectl(&[
+        "run",
+        "--prefix",
+        &p,
+        "--no-arm",
+        "--duration",
+        "1",
+        "--json",
+    ])))
+    .unwrap();
+    assert_eq!(rig["monitor"]["safe_state_ticks"], 1000, "{rig}");
+    assert_eq!(rig["peak_force_n"], 0.0, "{rig}");
+    assert_eq!(rig["monitor"]["supervisor_trips"], 0, "{rig}");
+}

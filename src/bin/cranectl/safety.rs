@@ -103,7 +103,7 @@ fn check_text(check: Check, value: f64, limit: f64) -> String {
             limit.to_degrees()
         ),
         Check::X4 => format!(
-            "{name}: |x4| = {:.4} m/s^2 at or beyond {limit:.4}",
+            "{name}: |x4| = {:.4} m/s^3 at or beyond {limit:.4}",
             value.abs()
         ),
         Check::RailLow | Check::RailHigh => format!("{name}: x = {value:.4} m beyond {limit} m"),
