@@ -10,7 +10,7 @@ use crane_node::process::{CommonArgs, bad_input, failed, start};
 use crane_node::{NodeError, run_supervisor};
 use std::process::ExitCode;
 
-/// The supervisor of a crane-rt rig: the envelope of [supervisor], latched until reset.
+/// The supervisor of a crane-rt rig: the envelope of `[supervisor]`, latched until reset.
 #[derive(Debug, Parser)]
 #[command(name = "crane-supervisor", version)]
 struct Args {
