@@ -396,3 +396,40 @@ fn a_run_without_arming_moves_nothing() {
     assert_eq!(rig["peak_force_n"], 0.0, "{rig}");
     assert_eq!(rig["monitor"]["supervisor_trips"], 0, "{rig}");
 }
+
+/// The optional eq. (15) check in the supervisor: in warn mode a move that leaves the
+/// envelope (every controller here does in the first second of a 0.4 m move from rest,
+/// docs/safety.md) is counted and not stopped; in trip mode it is stopped and latched.
+#[test]
+fn the_eq15_check_warns_or_trips_as_configured() {
+    let _one = one_rig_at_a_time();
+    for (mode, trips) in [("warn", 0), ("trip", 1)] {
+        let p = prefix(&format!("eq15-{mode}"));
+        let config = tmp(&format!("eq15-{mode}.toml"));
+        std::fs::write(&config, format!("[supervisor]\neq15 = \"{mode}\"\n")).unwrap();
+        let rig: Value = serde_json::from_str(&ok(&cranectl(&[
+            "run",
+            "--mode",
+            "lockstep",
+            "--prefix",
+            &p,
+            "--config",
+            config.to_str().unwrap(),
+            "--duration",
+            "2",
+            "--json",
+        ])))
+        .unwrap();
+        let _ = std::fs::remove_file(&config);
+        let m = &rig["monitor"];
+        assert_eq!(m["supervisor_trips"], trips, "{mode}: {rig}");
+        if mode == "warn" {
+            assert!(m["eq15_warnings"].as_u64().unwrap() > 0, "{rig}");
+            assert_eq!(m["safe_state_ticks"], 0, "{rig}");
+        } else {
+            let why = m["last_trip"].as_str().unwrap();
+            assert!(why.contains("eq. (15) position bound"), "{why}");
+            assert!(m["safe_state_ticks"].as_u64().unwrap() > 1900, "{rig}");
+        }
+    }
+}

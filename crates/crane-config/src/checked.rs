@@ -84,6 +84,8 @@ pub struct SupervisorConfig {
     pub limits: crane_envelope::Limits,
     /// When an operator's reset is accepted.
     pub reset: crane_envelope::ResetLimits,
+    /// The optional eq. (15) check (bounds from `[metrics]`): off, warn or trip.
+    pub eq15: crane_envelope::Eq15Mode,
 }
 
 /// `[faults]`: what the simulator injects, for the fault tests and for trying the
@@ -564,7 +566,24 @@ impl Checker {
                 )
                 .to_radians(),
         };
-        SupervisorConfig { limits, reset }
+        let eq15 = match r.eq15.as_str() {
+            "off" => crane_envelope::Eq15Mode::Off,
+            "warn" => crane_envelope::Eq15Mode::Warn,
+            "trip" => crane_envelope::Eq15Mode::Trip,
+            other => {
+                self.other(
+                    "supervisor.eq15",
+                    format!("{other:?}"),
+                    "\"off\", \"warn\" or \"trip\"",
+                );
+                crane_envelope::Eq15Mode::Off
+            }
+        };
+        SupervisorConfig {
+            limits,
+            reset,
+            eq15,
+        }
     }
 
     fn faults(&mut self, r: &RawFaults) -> Faults {

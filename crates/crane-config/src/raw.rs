@@ -266,6 +266,7 @@ pub struct RawSupervisor {
     pub reset_max_speed_m_per_s: f64,
     pub reset_max_swing_deg: f64,
     pub reset_max_swing_rate_deg_per_s: f64,
+    pub eq15: String,
 }
 
 /// `[faults]`: fault injection in the simulator (absent keys: no fault).

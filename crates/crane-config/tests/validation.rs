@@ -286,6 +286,10 @@ fn whole_number_and_choice_fields_are_checked() {
             "supervisor.reset_max_swing_deg = 0.0 is not allowed: 0 < value <= 10 (finite)",
         ),
         (
+            "[supervisor]\neq15 = \"maybe\"",
+            "supervisor.eq15 = \"maybe\" is not allowed: \"off\", \"warn\" or \"trip\"",
+        ),
+        (
             "[runtime]\nverdict_staleness_ticks = 0",
             "runtime.verdict_staleness_ticks = 0 is not allowed: 1 <= value <= 1000",
         ),

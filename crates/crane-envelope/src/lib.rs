@@ -21,10 +21,15 @@
 //! 8. it approaches a rail end no faster than it can stop: `v^2 / (2 a_max)` is less than
 //!    the distance left in the direction of motion;
 //! 9. `|u| <= max_force_n` for the commanded and the applied force.
+//!
+//! Optionally (off by default) the [`Latch`] also holds an armed crane to the paper's
+//! prescribed-performance envelope of eq. (15) from each new set-point on
+//! ([`Transient`]): a violation is then counted as a warning, or trips.
 
 // Every check is `!(inside)` on purpose: the negated comparison is what makes NaN fail.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub use crane_metrics::PerformanceEnvelope;
 use std::fmt;
 
 /// The limits of the envelope.
@@ -110,6 +115,10 @@ pub enum Check {
     StoppingDistance,
     /// A force beyond the limit.
     Force,
+    /// `|x - x_d|` beyond the eq. (15) bound (optional check).
+    Eq15Position,
+    /// `|theta|` beyond the eq. (15) bound (optional check).
+    Eq15Swing,
 }
 
 impl Check {
@@ -127,6 +136,8 @@ impl Check {
             Check::StoppingDistance => 9,
             Check::Force => 10,
             Check::HardwareStop => 11,
+            Check::Eq15Position => 12,
+            Check::Eq15Swing => 13,
         }
     }
 
@@ -149,12 +160,14 @@ impl Check {
             Check::StoppingDistance => "stopping distance to the rail end",
             Check::Force => "force limit",
             Check::HardwareStop => "hardware stop input",
+            Check::Eq15Position => "eq. (15) position bound",
+            Check::Eq15Swing => "eq. (15) swing bound",
         }
     }
 }
 
 /// Every check.
-pub const ALL: [Check; 11] = [
+pub const ALL: [Check; 13] = [
     Check::NonFinite,
     Check::SensorGap,
     Check::SensorClock,
@@ -166,6 +179,8 @@ pub const ALL: [Check; 11] = [
     Check::RailHigh,
     Check::StoppingDistance,
     Check::Force,
+    Check::Eq15Position,
+    Check::Eq15Swing,
 ];
 
 /// A failed check: which, the offending value and the limit it broke.
@@ -309,6 +324,88 @@ impl Envelope {
     }
 }
 
+/// What the latch does with the eq. (15) check.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Eq15Mode {
+    /// Not checked (the default).
+    #[default]
+    Off,
+    /// A violation is counted and reported, nothing more.
+    Warn,
+    /// A violation trips, like any other check.
+    Trip,
+}
+
+/// The prescribed-performance envelope of the paper's eq. (15) as a check, timed from
+/// the latest set-point:
+/// `|x - x_d| <= (x0' - beta_x) e^(-alpha t) + beta_x` and
+/// `|theta| <= (theta0 - beta_theta) e^(-alpha t) + beta_theta`, where `t` counts from
+/// the tick the set-point was taken (or the latch was reset) and
+/// `x0' = max(x0, |x - x_d|)` at that tick, so that a move longer than the paper's `x0`
+/// starts inside its bound. Before the first set-point nothing is checked.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Transient {
+    bounds: PerformanceEnvelope,
+    period_s: f64,
+    target: Option<f64>,
+    /// The tick the clock starts from, and the bounds scaled to the move.
+    start: Option<(u64, PerformanceEnvelope)>,
+}
+
+impl Transient {
+    /// The check with `bounds`, at a tick of `period_s`.
+    pub fn new(bounds: PerformanceEnvelope, period_s: f64) -> Self {
+        Transient {
+            bounds,
+            period_s,
+            target: None,
+            start: None,
+        }
+    }
+
+    /// A set-point `target_m` taken at tick `seq`, the trolley at `x_m`: the clock
+    /// restarts.
+    pub fn set_target(&mut self, seq: u64, target_m: f64, x_m: f64) {
+        self.target = Some(target_m);
+        self.restart(seq, x_m);
+    }
+
+    /// Restart the clock at tick `seq` toward the current target, the trolley at `x_m`.
+    pub fn restart(&mut self, seq: u64, x_m: f64) {
+        if let Some(target) = self.target {
+            let mut b = self.bounds;
+            // Written so that a NaN position keeps the configured x0.
+            if (x_m - target).abs() > b.x0_m {
+                b.x0_m = (x_m - target).abs();
+            }
+            self.start = Some((seq, b));
+        }
+    }
+
+    /// The first eq. (15) bound `o` breaks, if any.
+    pub fn check(&self, o: &Observation) -> Option<Violation> {
+        let (target, (start, b)) = (self.target?, self.start?);
+        let t_s = o.seq.saturating_sub(start) as f64 * self.period_s;
+        let x_bound = b.x_bound_m(t_s);
+        if !((o.x_m - target).abs() <= x_bound) {
+            return Some(Violation {
+                check: Check::Eq15Position,
+                value: o.x_m - target,
+                limit: x_bound,
+            });
+        }
+        let th_bound = b.theta_bound_rad(t_s);
+        if !(o.theta_rad.abs() <= th_bound) {
+            return Some(Violation {
+                check: Check::Eq15Swing,
+                value: o.theta_rad,
+                limit: th_bound,
+            });
+        }
+        None
+    }
+}
+
 /// Why the latch is tripped.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum TripCause {
@@ -370,6 +467,9 @@ impl fmt::Display for ResetRefusal {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Latch {
     envelope: Envelope,
+    transient: Option<(Transient, Eq15Mode)>,
+    warnings: u64,
+    last_warning: Option<Violation>,
     reset: ResetLimits,
     state: LatchState,
     last: Option<(Observation, Verdict)>,
@@ -382,6 +482,9 @@ impl Latch {
     pub fn new(envelope: Envelope, reset: ResetLimits) -> Self {
         Latch {
             envelope,
+            transient: None,
+            warnings: 0,
+            last_warning: None,
             reset,
             state: LatchState::Tripped(TripCause::StartUp),
             last: None,
@@ -390,14 +493,46 @@ impl Latch {
         }
     }
 
-    /// Judge one tick; a violation trips (and stays latched).
+    /// The same latch with the eq. (15) check in `mode` (off: no check).
+    pub fn with_eq15(mut self, transient: Transient, mode: Eq15Mode) -> Self {
+        self.transient = (mode != Eq15Mode::Off).then_some((transient, mode));
+        self
+    }
+
+    /// A new set-point, taken at the latest observation's tick (for eq. 15).
+    pub fn set_target(&mut self, target_m: f64) {
+        let (seq, x_m) = self.last.map_or((0, f64::NAN), |(o, _)| (o.seq, o.x_m));
+        if let Some((t, _)) = self.transient.as_mut() {
+            t.set_target(seq, target_m, x_m);
+        }
+    }
+
+    /// Judge one tick; a violation trips (and stays latched). While armed the eq. (15)
+    /// check, if on, warns or trips too.
     pub fn observe(&mut self, o: &Observation) -> LatchState {
         let verdict = self.envelope.check(o);
         self.last = Some((*o, verdict));
-        if let (LatchState::Armed, Verdict::Outside(v)) = (self.state, verdict) {
+        if self.state != LatchState::Armed {
+            return self.state;
+        }
+        if let Verdict::Outside(v) = verdict {
             self.trip(TripCause::Envelope(v));
+        } else if let Some((t, mode)) = &self.transient
+            && let Some(v) = t.check(o)
+        {
+            if *mode == Eq15Mode::Trip {
+                self.trip(TripCause::Envelope(v));
+            } else {
+                self.warnings += 1;
+                self.last_warning = Some(v);
+            }
         }
         self.state
+    }
+
+    /// Ticks the eq. (15) check failed in warn mode, and the latest such violation.
+    pub fn warnings(&self) -> (u64, Option<Violation>) {
+        (self.warnings, self.last_warning)
     }
 
     /// An operator e-stop: trips at once, whatever the state.
@@ -429,6 +564,10 @@ impl Latch {
             }
         }
         self.state = LatchState::Armed;
+        // A reset begins the transient anew from where the crane stands.
+        if let Some((t, _)) = self.transient.as_mut() {
+            t.restart(o.seq, o.x_m);
+        }
         Ok(())
     }
 

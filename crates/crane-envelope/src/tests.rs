@@ -337,3 +337,89 @@ fn an_estop_trips_at_once_and_a_nan_reset_is_refused() {
     assert!(matches!(latch.reset(), Err(ResetRefusal::Outside(v)) if v.check == Check::NonFinite));
     assert_eq!(latch.state(), LatchState::Tripped(TripCause::EStop));
 }
+
+const EQ15: PerformanceEnvelope = PerformanceEnvelope {
+    alpha_per_s: 0.4,
+    x0_m: 0.4,
+    beta_x_m: 0.05,
+    theta0_rad: 0.05,
+    beta_theta_rad: 0.001,
+};
+
+fn armed(mode: Eq15Mode) -> Latch {
+    // A 1 s tick, so that a few samples span seconds of eq. (15) time, and room for
+    // the jumps of `seq` below.
+    let limits = Limits {
+        max_sensor_gap_ticks: 100,
+        ..LIMITS
+    };
+    let mut latch =
+        Latch::new(Envelope::new(limits), RESET).with_eq15(Transient::new(EQ15, 1.0), mode);
+    latch.observe(&at_rest(0));
+    latch.reset().unwrap();
+    latch
+}
+
+#[test]
+fn eq15_is_timed_from_the_set_point_and_scaled_to_the_move() {
+    let mut t = Transient::new(EQ15, 0.001);
+    let at = |seq, x_m, theta_rad| Observation {
+        x_m,
+        theta_rad,
+        ..at_rest(seq)
+    };
+    assert_eq!(t.check(&at(5, 9.0, 0.0)), None, "no set-point, no check");
+    // A 0.5 m move: longer than x0 = 0.4, so it starts inside a bound of 0.5.
+    t.set_target(100, 0.5, 0.0);
+    assert_eq!(t.check(&at(100, 0.0, 0.0)), None);
+    // After 5 s: (0.5 - 0.05) e^-2 + 0.05 = 0.1109 m.
+    let v = t.check(&at(5100, 0.5 - 0.12, 0.0)).unwrap();
+    assert_eq!(v.check, Check::Eq15Position);
+    assert!((v.limit - (0.45 * (-2f64).exp() + 0.05)).abs() < 1e-12);
+    assert_eq!(t.check(&at(5100, 0.5 - 0.11, 0.0)), None);
+    // The swing bound: (0.05 - 0.001) e^-2 + 0.001 = 0.00763 rad at 5 s.
+    assert_eq!(t.check(&at(5100, 0.5, 0.007)), None);
+    assert_eq!(
+        t.check(&at(5100, 0.5, -0.008)).map(|v| v.check),
+        Some(Check::Eq15Swing)
+    );
+    assert_eq!(
+        t.check(&at(5100, f64::NAN, 0.0)).map(|v| v.check),
+        Some(Check::Eq15Position)
+    );
+}
+
+#[test]
+fn eq15_warns_or_trips_as_configured_and_restarts_on_reset() {
+    let far = |seq| Observation {
+        x_m: 0.3,
+        ..at_rest(seq)
+    };
+    let mut warn = armed(Eq15Mode::Warn);
+    warn.set_target(0.0);
+    // At t = 10 s the bound is 0.35 e^-4 + 0.05 = 0.056 m; 0.3 m off warns, no trip.
+    assert_eq!(warn.observe(&far(10)), LatchState::Armed);
+    assert_eq!(warn.warnings().0, 1);
+    assert_eq!(warn.warnings().1.unwrap().check, Check::Eq15Position);
+
+    let mut trip = armed(Eq15Mode::Trip);
+    trip.set_target(0.0);
+    let LatchState::Tripped(TripCause::Envelope(v)) = trip.observe(&far(10)) else {
+        panic!("no trip");
+    };
+    assert_eq!(v.check, Check::Eq15Position);
+    // The reset (at rest, 0.3 m from the target) restarts the clock from here: armed.
+    trip.observe(&far(11));
+    assert_eq!(trip.reset(), Ok(()));
+    // One second after the reset the bound is 0.35 e^-0.4 + 0.05 = 0.285 m.
+    let closer = Observation {
+        x_m: 0.28,
+        ..at_rest(12)
+    };
+    assert_eq!(trip.observe(&closer), LatchState::Armed);
+
+    let mut off = armed(Eq15Mode::Off);
+    off.set_target(0.0);
+    assert_eq!(off.observe(&far(10)), LatchState::Armed);
+    assert_eq!(off.warnings().0, 0);
+}

@@ -195,6 +195,10 @@ pub struct SupervisorSample {
     pub verdict: u32,
     /// Operator e-stops received.
     pub estops: u32,
+    /// Ticks the optional eq. (15) check failed in warn mode.
+    pub warnings: u32,
+    /// The latest such failure's check code (0: none).
+    pub warning: u32,
 }
 
 /// `setpoint`: a target position from an operator.
@@ -322,7 +326,7 @@ pub struct StatusSample {
 // A layout change must bump the `.vN` of the type name: these fail to compile first.
 const _: () = assert!(size_of::<SensorSample>() == 128);
 const _: () = assert!(size_of::<CommandSample>() == 152);
-const _: () = assert!(size_of::<SupervisorSample>() == 112);
+const _: () = assert!(size_of::<SupervisorSample>() == 120);
 const _: () = assert!(size_of::<SetpointSample>() == 24);
 const _: () = assert!(size_of::<RequestSample>() == 24);
 const _: () = assert!(size_of::<PercentilesNs>() == 40);

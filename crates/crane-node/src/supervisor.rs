@@ -3,7 +3,8 @@
 //!
 //! One wake-up (on `sensor-ready`):
 //! 1. operator requests: an e-stop trips at once; a reset is kept pending and decided
-//!    on the next sample (it needs a state to judge);
+//!    on the next sample (it needs a state to judge); a new set-point restarts the
+//!    clock of the optional eq. (15) check;
 //! 2. new commands go into a ring indexed by tick, so each sample is judged with the
 //!    newest command that answers it or an earlier tick (never a later one);
 //! 3. every sensor sample that came in is judged in order (a backlog after a stall is
@@ -17,7 +18,9 @@
 
 use crate::common::{NodeError, ProcessReport, join, realtime_config, scheduling, status_sample};
 use crane_config::Config;
-use crane_envelope::{Envelope, Latch, LatchState, Observation, ResetRefusal, TripCause, Verdict};
+use crane_envelope::{
+    Envelope, Latch, LatchState, Observation, ResetRefusal, Transient, TripCause, Verdict,
+};
 use crane_ipc::{
     CommandSample, NO_TICK, RequestSample, SensorSample, SupervisorSample, drain, notify,
     process_kind, request_kind, send, sensor_flags, supervisor_state, trip_reason, wait,
@@ -153,6 +156,7 @@ fn verdict_sample(seq: u64, latch: &Latch, h: &History) -> SupervisorSample {
         Some(Verdict::Outside(v)) => v.check.code(),
         _ => 0,
     };
+    let (warnings, warning) = latch.warnings();
     SupervisorSample {
         seq,
         stamp_ns: monotonic_ns(),
@@ -172,6 +176,8 @@ fn verdict_sample(seq: u64, latch: &Latch, h: &History) -> SupervisorSample {
         refusals: h.refusals,
         verdict,
         estops: h.estops,
+        warnings: u32::try_from(warnings).unwrap_or(u32::MAX),
+        warning: warning.map_or(0, |v| v.check.code()),
     }
 }
 
@@ -204,11 +210,15 @@ pub fn run_supervisor(config: &Config, shutdown: &Shutdown) -> Result<ProcessRep
     let ready = rig.sensor_ready()?.listener()?;
     let answer = rig.answer()?.notifier()?;
     let request_sub = rig.request()?.subscriber(16)?;
+    let setpoint_sub = rig.setpoint()?.subscriber(16)?;
     let status_pub = rig.status()?.publisher(&rig)?;
 
     let limits = config.supervisor.limits;
     let max_age = limits.max_command_age_ticks;
-    let mut latch = Latch::new(Envelope::new(limits), config.supervisor.reset);
+    let mut latch = Latch::new(Envelope::new(limits), config.supervisor.reset).with_eq15(
+        Transient::new(config.metrics.envelope, config.control.period_s),
+        config.supervisor.eq15,
+    );
     let mut commands = Box::new(Commands::new());
     let mut history = History::default();
 
@@ -240,6 +250,7 @@ pub fn run_supervisor(config: &Config, shutdown: &Shutdown) -> Result<ProcessRep
             history.estops = history.estops.saturating_add(1);
         }
         reset_pending |= a.reset;
+        drain("setpoint", &setpoint_sub, |s| latch.set_target(s.target_m))?;
         drain("command", &command_sub, |c| commands.insert(&c))?;
         let mut newest: Option<u64> = None;
         drain("sensor", &sensor_sub, |s| {

@@ -83,6 +83,8 @@ pub struct MonitorCounts {
     pub supervisor_trips: u64,
     /// Its last trip, in words (none: never tripped after arming).
     pub last_trip: Option<String>,
+    /// Ticks outside the eq. (15) envelope, with `supervisor.eq15 = "warn"`.
+    pub eq15_warnings: u32,
 }
 
 pub fn run(config: &Config, args: &RigArgs) -> Result<(), Failure> {
@@ -295,6 +297,7 @@ pub fn execute(config: &Config, args: &RigArgs, mode: ModeArg) -> Result<RigOutc
     let mut counts = score.counts.clone();
     if let Some(v) = score.last_verdict {
         counts.supervisor_trips = v.trips;
+        counts.eq15_warnings = v.warnings;
         counts.last_trip = (v.trip_seq != crane_ipc::NO_TICK).then(|| {
             format!(
                 "tick {}: {}",
@@ -783,6 +786,12 @@ fn timing_table(o: &RigOutcome) -> String {
     }
     if let Some(t) = &o.monitor.last_trip {
         out.push_str(&format!("  supervisor's last trip: {t}\n"));
+    }
+    if o.monitor.eq15_warnings > 0 {
+        out.push_str(&format!(
+            "  supervisor: {} ticks outside the eq. (15) envelope (warn mode)\n",
+            o.monitor.eq15_warnings
+        ));
     }
     if o.monitor.safe_state_ticks > 0 {
         out.push_str(&format!(

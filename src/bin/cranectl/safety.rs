@@ -111,6 +111,12 @@ fn check_text(check: Check, value: f64, limit: f64) -> String {
             format!("{name}: needs {value:.4} m to stop, {limit:.4} m left to the rail end")
         }
         Check::Force => format!("{name}: {value:.3} N beyond {limit} N"),
+        Check::Eq15Position => format!("{name}: x - x_d = {value:.4} m beyond {limit:.4} m"),
+        Check::Eq15Swing => format!(
+            "{name}: {:.3} deg beyond {:.3} deg",
+            value.to_degrees(),
+            limit.to_degrees()
+        ),
         Check::HardwareStop => {
             let flags = value as u32;
             let mut inputs = Vec::new();
@@ -149,6 +155,9 @@ pub struct SupervisorView {
     pub refusals: u32,
     pub last_refusal: Option<String>,
     pub estops: u32,
+    /// Ticks outside eq. (15) in warn mode, and the latest bound broken.
+    pub eq15_warnings: u32,
+    pub last_eq15_warning: Option<&'static str>,
 }
 
 impl From<&SupervisorSample> for SupervisorView {
@@ -167,6 +176,8 @@ impl From<&SupervisorSample> for SupervisorView {
             last_refusal: (v.refusals > 0)
                 .then(|| reason_text(v.refusal, v.refusal_value, v.refusal_limit)),
             estops: v.estops,
+            eq15_warnings: v.warnings,
+            last_eq15_warning: Check::from_code(v.warning).map(Check::name),
         }
     }
 }
@@ -191,6 +202,12 @@ pub fn supervisor_text(v: Option<&SupervisorView>) -> String {
     }
     if let Some(r) = &v.last_refusal {
         out.push_str(&format!("    last refused reset: {r}\n"));
+    }
+    if let Some(w) = v.last_eq15_warning {
+        out.push_str(&format!(
+            "    eq. (15) warnings: {} ticks, the latest on the {w}\n",
+            v.eq15_warnings
+        ));
     }
     out
 }
