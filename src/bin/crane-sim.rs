@@ -6,7 +6,7 @@
 
 use clap::{Parser, ValueEnum};
 use crane_node::process::{CommonArgs, bad_input, failed, start};
-use crane_node::{IoOptions, Mode, NodeError, SimDevice, run_io};
+use crane_node::{IoOptions, Mode, NodeError, SimDevice, SimHardware, run_io};
 use crane_simulator::SimulatedCrane;
 use std::process::ExitCode;
 
@@ -42,10 +42,9 @@ fn main() -> ExitCode {
     if !config.faults.is_none() {
         tracing::warn!(faults = ?config.faults, "fault injection is on ([faults] in the config)");
     }
-    let mut device = SimDevice::with_faults(
+    let mut device = SimDevice::with_hardware(
         SimulatedCrane::new(config.plant_model(), config.plant.initial, &config.sensors),
-        config.faults,
-        config.simulation.safe_state_brake_n,
+        SimHardware::from_config(&config),
     );
     let opts = IoOptions {
         mode: match args.mode {

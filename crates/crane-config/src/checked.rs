@@ -66,6 +66,8 @@ pub struct SimulationConfig {
     /// The simulated trolley brake in the I/O device's safe state: Coulomb friction
     /// added to the rail's, N, `0..=1000`.
     pub safe_state_brake_n: f64,
+    /// crane-sim's limit switches: active at or beyond `(negative, positive)`, m.
+    pub limit_switches_m: (f64, f64),
 }
 
 /// `[metrics]`.
@@ -947,7 +949,18 @@ pub(crate) fn validate(raw: &RawConfig, source_name: &str) -> Result<Config, Con
         },
         disturbance: c.disturbance(&p.disturbance),
     };
+    let switches = raw.simulation.limit_switches_m;
+    let negative = c.f("simulation.limit_switches_m[0]", switches[0], POSITION);
+    let positive = c.f("simulation.limit_switches_m[1]", switches[1], POSITION);
+    if negative >= positive {
+        c.other(
+            "simulation.limit_switches_m",
+            format!("{switches:?}"),
+            "[negative, positive] with negative < positive",
+        );
+    }
     let simulation = SimulationConfig {
+        limit_switches_m: (negative, positive),
         safe_state_brake_n: c.f(
             "simulation.safe_state_brake_n",
             raw.simulation.safe_state_brake_n,

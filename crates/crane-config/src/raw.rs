@@ -98,6 +98,7 @@ pub enum RawDisturbance {
 pub struct RawSimulation {
     pub rk4_substeps: i64,
     pub safe_state_brake_n: f64,
+    pub limit_switches_m: [f64; 2],
 }
 
 /// `[sensors]`.

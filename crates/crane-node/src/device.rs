@@ -1,7 +1,7 @@
 //! The I/O device behind the I/O process: the simulated crane here, the GTS-400 board
 //! on the rig. The loop in [`crate::io`] is the same for both.
 
-use crane_config::Faults;
+use crane_config::{Config, Faults};
 use crane_ipc::sensor_flags;
 use crane_plant::State;
 use crane_sensing::Measurement;
@@ -40,36 +40,57 @@ pub trait IoDevice {
     fn process_kind(&self) -> u32;
 }
 
-/// The simulated crane as an I/O device, with the faults of `[faults]` injected and a
-/// trolley brake that holds while the output is in its safe state.
+/// The simulated hardware around the plant: what `crane-sim` adds to the physics
+/// (`[simulation]`, `[faults]`).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct SimHardware {
+    /// Faults to inject.
+    pub faults: Faults,
+    /// The trolley brake of the safe state: Coulomb friction added to the rail's, N.
+    pub brake_n: f64,
+    /// The limit switches: active at or beyond `(negative, positive)` metres; `None`:
+    /// no switches.
+    pub limit_switches_m: Option<(f64, f64)>,
+}
+
+impl SimHardware {
+    /// The simulated hardware of `config`.
+    pub fn from_config(config: &Config) -> Self {
+        SimHardware {
+            faults: config.faults,
+            brake_n: config.simulation.safe_state_brake_n,
+            limit_switches_m: Some(config.simulation.limit_switches_m),
+        }
+    }
+}
+
+/// The simulated crane as an I/O device: the plant with its sensors, limit switches at
+/// the rail ends, a trolley brake that holds while the output is in its safe state, and
+/// the faults of `[faults]` injected.
 #[derive(Debug, Clone)]
 pub struct SimDevice {
     crane: SimulatedCrane,
-    faults: Faults,
-    /// The rail's own Coulomb friction, and the brake's, N.
+    hw: SimHardware,
+    /// The rail's own Coulomb friction, N.
     rail_coulomb_n: f64,
-    brake_n: f64,
     /// The tick of the next `read` (the tick of the last read is one less).
     next_tick: u64,
     enabled: bool,
 }
 
 impl SimDevice {
-    /// Wrap a simulated crane, with no fault and no brake.
+    /// Wrap a simulated crane, with no fault, no brake and no limit switches.
     pub fn new(crane: SimulatedCrane) -> Self {
-        Self::with_faults(crane, Faults::default(), 0.0)
+        Self::with_hardware(crane, SimHardware::default())
     }
 
-    /// Wrap a simulated crane, inject `faults`, and brake the trolley with `brake_n` of
-    /// Coulomb friction (on top of the rail's) while in the safe state, which it starts
-    /// in.
-    pub fn with_faults(crane: SimulatedCrane, faults: Faults, brake_n: f64) -> Self {
+    /// Wrap a simulated crane in `hw`. It starts in the safe state (brake on).
+    pub fn with_hardware(crane: SimulatedCrane, hw: SimHardware) -> Self {
         let rail_coulomb_n = crane.plant().friction.coulomb_n;
         let mut d = SimDevice {
             crane,
-            faults,
+            hw,
             rail_coulomb_n,
-            brake_n,
             next_tick: 0,
             enabled: true,
         };
@@ -78,7 +99,7 @@ impl SimDevice {
     }
 
     fn brake(&mut self, on: bool) {
-        let extra = if on { self.brake_n } else { 0.0 };
+        let extra = if on { self.hw.brake_n } else { 0.0 };
         self.crane.plant_mut().friction.coulomb_n = self.rail_coulomb_n + extra;
     }
 
@@ -113,10 +134,20 @@ impl IoDevice for SimDevice {
         let truth = self.crane.state();
         let mut measurement = self.crane.sample();
         let mut flags = sensor_flags::TRUTH_VALID;
-        if self.faults.nan_angle_at_tick == Some(k) {
+        if let Some((negative, positive)) = self.hw.limit_switches_m {
+            // A NaN position reads as both switches.
+            if truth.x_m <= negative || truth.x_m.is_nan() {
+                flags |= sensor_flags::LIMIT_NEGATIVE;
+            }
+            if truth.x_m >= positive || truth.x_m.is_nan() {
+                flags |= sensor_flags::LIMIT_POSITIVE;
+            }
+        }
+        let faults = &self.hw.faults;
+        if faults.nan_angle_at_tick == Some(k) {
             measurement.estimate.theta_rad = f64::NAN;
         }
-        if let Some((from, ticks)) = self.faults.estop_input
+        if let Some((from, ticks)) = faults.estop_input
             && k >= from
             && ticks.is_none_or(|n| k - from < n)
         {
@@ -133,6 +164,7 @@ impl IoDevice for SimDevice {
     fn apply(&mut self, force_n: f64) -> Result<(), Never> {
         let k = self.next_tick.saturating_sub(1);
         let inverted = self
+            .hw
             .faults
             .invert_force_from_tick
             .is_some_and(|from| k >= from);
@@ -163,14 +195,15 @@ impl IoDevice for SimDevice {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crane_config::Config;
 
     fn device(faults: Faults) -> SimDevice {
         let c = Config::default_sim();
-        SimDevice::with_faults(
+        SimDevice::with_hardware(
             SimulatedCrane::new(c.plant_model(), c.plant.initial, &c.sensors),
-            faults,
-            0.0,
+            SimHardware {
+                faults,
+                ..SimHardware::default()
+            },
         )
     }
 
@@ -185,8 +218,12 @@ mod tests {
             },
             &c.sensors,
         );
-        let mut braked = SimDevice::with_faults(crane.clone(), Faults::default(), 10.0);
-        let mut free = SimDevice::with_faults(crane, Faults::default(), 10.0);
+        let hw = SimHardware {
+            brake_n: 10.0,
+            ..SimHardware::default()
+        };
+        let mut braked = SimDevice::with_hardware(crane.clone(), hw);
+        let mut free = SimDevice::with_hardware(crane, hw);
         free.enable().unwrap();
         for _ in 0..200 {
             braked.apply(0.0).unwrap();
@@ -221,5 +258,27 @@ mod tests {
         assert_eq!(estop, [false, false, false, true, true, false, false]);
         // +10 N over tick 0, then -10 N: the trolley went forward, then back.
         assert!(d.crane().state().v_m_per_s < 0.0);
+    }
+
+    #[test]
+    fn the_limit_switches_read_at_the_rail_ends() {
+        let c = Config::default_sim();
+        let at = |x_m| {
+            let crane =
+                SimulatedCrane::new(c.plant_model(), State { x_m, ..State::REST }, &c.sensors);
+            let hw = SimHardware {
+                limit_switches_m: Some((-0.15, 0.75)),
+                ..SimHardware::default()
+            };
+            let flags = SimDevice::with_hardware(crane, hw).read().unwrap().flags;
+            (
+                flags & sensor_flags::LIMIT_NEGATIVE != 0,
+                flags & sensor_flags::LIMIT_POSITIVE != 0,
+            )
+        };
+        assert_eq!(at(0.0), (false, false));
+        assert_eq!(at(-0.15), (true, false));
+        assert_eq!(at(0.8), (false, true));
+        assert_eq!(at(f64::NAN), (true, true));
     }
 }

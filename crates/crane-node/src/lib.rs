@@ -18,7 +18,7 @@ pub mod supervisor;
 
 pub use common::{NodeError, ProcessReport};
 pub use controller::run_controller;
-pub use device::{IoDevice, Reading, SimDevice};
+pub use device::{IoDevice, Reading, SimDevice, SimHardware};
 pub use gate::{CommandGate, Decision};
 pub use io::{IoOptions, Mode, run_io};
 pub use supervisor::run_supervisor;
