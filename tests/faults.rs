@@ -91,6 +91,23 @@ impl Record {
         });
     }
 
+    /// Collect until the move just commanded is under way: 200 ticks with force
+    /// applied since now, and the newest tick armed (not in the safe state).
+    fn until_moving(&mut self) {
+        let from = self.last_seq();
+        self.until(Duration::from_secs(20), "the move under way", |r| {
+            let pushed = r
+                .sensors
+                .iter()
+                .filter(|s| s.seq > from && s.applied_force_n.abs() > 0.05)
+                .count();
+            pushed >= 200
+                && r.sensors
+                    .last()
+                    .is_some_and(|s| s.flags & sensor_flags::SAFE_STATE == 0)
+        });
+    }
+
     fn last_seq(&self) -> u64 {
         self.sensors.last().map_or(0, |s| s.seq)
     }
@@ -367,14 +384,7 @@ fn a_stalled_or_killed_controller_means_the_safe_state_within_the_staleness_limi
         ("controller killed (SIGKILL)", Signal::SIGKILL, "0.1"),
     ] {
         ok(&rec.cranectl(&["move", target, "--prefix", &p]));
-        rec.until(Duration::from_secs(10), "the move under way", |r| {
-            r.sensors
-                .iter()
-                .rev()
-                .take(200)
-                .all(|s| s.applied_force_n != 0.0 && s.flags & sensor_flags::SAFE_STATE == 0)
-                && r.sensors.len() > 200
-        });
+        rec.until_moving();
         let fault_ns = crane_tick::monotonic_ns();
         procs.signal(rig.controller, signal);
         rec.until(Duration::from_secs(10), "ticks after the fault", |r| {
@@ -441,14 +451,7 @@ fn a_stalled_or_killed_supervisor_means_the_safe_state_within_the_dead_man_limit
         ("supervisor killed (SIGKILL)", Signal::SIGKILL, "0.1"),
     ] {
         ok(&rec.cranectl(&["move", target, "--prefix", &p]));
-        rec.until(Duration::from_secs(10), "the move under way", |r| {
-            r.sensors.len() > 200
-                && r.sensors
-                    .iter()
-                    .rev()
-                    .take(200)
-                    .all(|s| s.flags & sensor_flags::SAFE_STATE == 0)
-        });
+        rec.until_moving();
         let fault_ns = crane_tick::monotonic_ns();
         procs.signal(supervisor, signal);
         rec.until(Duration::from_secs(10), "ticks after the fault", |r| {
@@ -537,14 +540,7 @@ fn an_operator_estop_trips_at_once_and_status_shows_it() {
     let mut rec = Record::new(&p);
     let rig = start_rig(&mut procs, &p, Some(config.path()));
     ok(&rec.cranectl(&["move", "0.4", "--prefix", &p]));
-    rec.until(Duration::from_secs(10), "the move under way", |r| {
-        r.sensors.len() > 200
-            && r.sensors
-                .iter()
-                .rev()
-                .take(200)
-                .all(|s| s.applied_force_n != 0.0)
-    });
+    rec.until_moving();
     let sent_ns = crane_tick::monotonic_ns();
     let out = rec.cranectl(&["estop", "--prefix", &p]);
     let text = ok(&out);
