@@ -1,0 +1,1 @@
+//! The crane-rt run-file format (being written).
