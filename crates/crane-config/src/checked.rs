@@ -36,6 +36,8 @@ pub struct Config {
     /// `[control.model]`: the supervisor, like the controllers, does not know the truth)
     /// and when it accepts a reset.
     pub supervisor: SupervisorConfig,
+    /// Where and how the logger writes run files.
+    pub logger: LoggerConfig,
     /// Faults the simulator injects (none by default).
     pub faults: Faults,
     /// Where it came from (for error messages of later stages).
@@ -88,6 +90,18 @@ pub struct SupervisorConfig {
     pub reset: crane_envelope::ResetLimits,
     /// The optional eq. (15) check (bounds from `[metrics]`): off, warn or trip.
     pub eq15: crane_envelope::Eq15Mode,
+}
+
+/// `[logger]`: the run files (docs/run-file.md).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct LoggerConfig {
+    /// The directory of the run files (relative: to the working directory).
+    pub dir: std::path::PathBuf,
+    /// The longest a record waits in memory before it is written, ms, `1..=1000`.
+    pub flush_interval_ms: u32,
+    /// The logger refuses to start, and stops writing, below this much free space, MiB,
+    /// `0..=1_000_000`.
+    pub min_free_mib: u64,
 }
 
 /// `[faults]`: what the simulator injects, for the fault tests and for trying the
@@ -1097,6 +1111,25 @@ pub(crate) fn validate(raw: &RawConfig, source_name: &str) -> Result<Config, Con
     let runtime = c.runtime(&raw.runtime);
     let supervisor = c.supervisor(&raw.supervisor, &control.model, control.max_force_n);
     let faults = c.faults(&raw.faults);
+    let logger = LoggerConfig {
+        dir: {
+            if raw.logger.dir.trim().is_empty() {
+                c.other(
+                    "logger.dir",
+                    format!("{:?}", raw.logger.dir),
+                    "a directory path",
+                );
+            }
+            std::path::PathBuf::from(&raw.logger.dir)
+        },
+        flush_interval_ms: c.int(
+            "logger.flush_interval_ms",
+            raw.logger.flush_interval_ms,
+            1,
+            1000,
+        ) as u32,
+        min_free_mib: c.int("logger.min_free_mib", raw.logger.min_free_mib, 0, 1_000_000) as u64,
+    };
     if !c.problems.is_empty() {
         return Err(ConfigError::Invalid {
             source_name: source_name.to_string(),
@@ -1111,6 +1144,7 @@ pub(crate) fn validate(raw: &RawConfig, source_name: &str) -> Result<Config, Con
         metrics,
         runtime,
         supervisor,
+        logger,
         faults,
         source_name: source_name.to_string(),
         raw: raw.clone(),

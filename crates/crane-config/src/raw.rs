@@ -17,8 +17,19 @@ pub struct RawConfig {
     pub metrics: RawMetrics,
     pub runtime: RawRuntime,
     pub supervisor: RawSupervisor,
+    pub logger: RawLogger,
     #[serde(default)]
     pub faults: RawFaults,
+}
+
+/// `[logger]`: the run files.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct RawLogger {
+    pub dir: String,
+    pub flush_interval_ms: i64,
+    pub min_free_mib: i64,
 }
 
 /// Rigid-body parameters of a crane (the plant, or the controller's model of it).

@@ -8,6 +8,7 @@
 //! instead of misreading the bytes. The size assertions at the bottom of this file make
 //! an accidental layout change a compile error.
 
+use bytemuck::{Pod, Zeroable};
 use iceoryx2::prelude::ZeroCopySend;
 use serde::{Deserialize, Serialize};
 
@@ -55,7 +56,7 @@ pub mod command_flags {
 pub const NO_COMMAND: u64 = u64::MAX;
 
 /// `sensor`: what the I/O process measured at tick `seq`. Published every tick.
-#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend, Pod, Zeroable)]
 #[type_name("crane_rt::SensorSample.v1")]
 #[repr(C)]
 pub struct SensorSample {
@@ -91,7 +92,7 @@ pub struct SensorSample {
 }
 
 /// `command`: the controller's answer to `sensor[seq]`.
-#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend, Pod, Zeroable)]
 #[type_name("crane_rt::CommandSample.v1")]
 #[repr(C)]
 pub struct CommandSample {
@@ -155,7 +156,7 @@ pub mod trip_reason {
 pub const NO_TICK: u64 = u64::MAX;
 
 /// `supervisor`: the verdict on `sensor[seq]`, and the latch's history for operators.
-#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend, Pod, Zeroable)]
 #[type_name("crane_rt::SupervisorSample.v2")]
 #[repr(C)]
 pub struct SupervisorSample {
@@ -202,7 +203,7 @@ pub struct SupervisorSample {
 }
 
 /// `setpoint`: a target position from an operator.
-#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend, Pod, Zeroable)]
 #[type_name("crane_rt::SetpointSample.v1")]
 #[repr(C)]
 pub struct SetpointSample {
@@ -229,7 +230,7 @@ pub mod request_kind {
 }
 
 /// Operator requests from `cranectl`.
-#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend, Pod, Zeroable)]
 #[type_name("crane_rt::RequestSample.v1")]
 #[repr(C)]
 pub struct RequestSample {
@@ -253,6 +254,8 @@ pub mod process_kind {
     pub const SUPERVISOR: u32 = 3;
     /// `crane-gts400`.
     pub const GTS400: u32 = 4;
+    /// `crane-logger`.
+    pub const LOGGER: u32 = 5;
 
     /// The binary name of a process kind.
     pub fn name(kind: u32) -> &'static str {
@@ -261,13 +264,16 @@ pub mod process_kind {
             CONTROLLER => "crane-controller",
             SUPERVISOR => "crane-supervisor",
             GTS400 => "crane-gts400",
+            LOGGER => "crane-logger",
             _ => "unknown",
         }
     }
 }
 
 /// Percentiles of a timing distribution, ns.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend, Serialize, Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend, Pod, Zeroable, Serialize, Deserialize,
+)]
 #[type_name("crane_rt::Percentiles.v1")]
 #[repr(C)]
 pub struct PercentilesNs {
@@ -292,7 +298,7 @@ pub mod policy {
 }
 
 /// `status`: a process's counters and timing, on request and at shutdown.
-#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend, Pod, Zeroable)]
 #[type_name("crane_rt::StatusSample.v1")]
 #[repr(C)]
 pub struct StatusSample {

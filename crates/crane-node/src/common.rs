@@ -27,6 +27,9 @@ pub enum NodeError {
     /// The controller could not be built from the configuration.
     #[error("{0}")]
     Config(String),
+    /// A file could not be created or written (the logger).
+    #[error("{0}")]
+    Io(String),
 }
 
 /// The `crane-tick` settings of a process's `[runtime.*]` table.

@@ -4,6 +4,8 @@
 //!   the [`IoDevice`] trait), with the actuator's fail-safe rule in [`gate`].
 //! - [`controller`]: the controller process.
 //! - [`supervisor`]: the supervisor process (the envelope of `crane-envelope`, latched).
+//! - [`logger`]: the logger process (every channel into a run file), with the mapping of
+//!   the samples to run-file records in [`record`].
 //!
 //! Everything here talks to the other processes only through `crane-ipc` channels and
 //! keeps time only through `crane-tick`.
@@ -13,7 +15,9 @@ pub mod controller;
 pub mod device;
 pub mod gate;
 pub mod io;
+pub mod logger;
 pub mod process;
+pub mod record;
 pub mod supervisor;
 
 pub use common::{NodeError, ProcessReport};
@@ -21,4 +25,5 @@ pub use controller::run_controller;
 pub use device::{IoDevice, Reading, SimDevice, SimHardware};
 pub use gate::{CommandGate, Decision};
 pub use io::{IoOptions, Mode, run_io};
+pub use logger::{LoggerOptions, LoggerReport, run_logger};
 pub use supervisor::run_supervisor;

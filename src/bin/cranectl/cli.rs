@@ -67,6 +67,20 @@ pub enum Command {
     ///
     /// Example: cranectl estop
     Estop(RigSelect),
+    /// Turn a run file into one CSV per channel (header row, SI units in the names).
+    ///
+    /// Example: cranectl export runs/20261215T001600Z-ab12cd34.cranerun --csv out/
+    Export(ExportArgs),
+    /// The metrics, timing, gaps and supervisor trips of a run file; --plot draws x,
+    /// theta, u, the eq. (15) bounds and the supervisor state.
+    ///
+    /// Example: cranectl report runs/20261215T001600Z-ab12cd34.cranerun --plot figs/
+    Report(ReportArgs),
+    /// Feed a run file's sensor samples through its controller configuration in-process
+    /// and compare the forces with the recorded ones (exit code 1 on a divergence).
+    ///
+    /// Example: cranectl replay runs/20261215T001600Z-ab12cd34.cranerun
+    Replay(ReplayArgs),
     /// Re-arm the supervisor, if the crane is inside the envelope and at rest; otherwise
     /// say why not.
     ///
@@ -223,6 +237,12 @@ pub struct RigArgs {
     /// it once the simulated crane is seen at rest.
     #[arg(long)]
     pub no_arm: bool,
+    /// Do not start the logger: no run file.
+    #[arg(long)]
+    pub no_log: bool,
+    /// Directory of the run file (default: logger.dir in the config, `runs`).
+    #[arg(long, value_name = "DIR", conflicts_with = "no_log")]
+    pub log_dir: Option<PathBuf>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -270,6 +290,42 @@ pub struct DoctorArgs {
     #[arg(long)]
     pub clean: bool,
     /// Print the checks as one JSON object.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct ExportArgs {
+    /// The run file.
+    #[arg(value_name = "RUN")]
+    pub run: PathBuf,
+    /// Directory for the CSV files (created if missing).
+    #[arg(long, value_name = "DIR")]
+    pub csv: PathBuf,
+}
+
+#[derive(Debug, Args)]
+pub struct ReportArgs {
+    /// The run file.
+    #[arg(value_name = "RUN")]
+    pub run: PathBuf,
+    /// Also draw the run as PNG and SVG into this directory.
+    #[arg(long, value_name = "DIR")]
+    pub plot: Option<PathBuf>,
+    /// Print the report as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct ReplayArgs {
+    /// The run file.
+    #[arg(value_name = "RUN")]
+    pub run: PathBuf,
+    /// A configuration layer laid over the recorded one (e.g. other gains).
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// Print the outcome as JSON.
     #[arg(long)]
     pub json: bool,
 }

@@ -11,6 +11,7 @@ mod moves;
 mod operate;
 mod report;
 mod rig;
+mod runs;
 mod safety;
 mod sim;
 mod trajectory;
@@ -85,6 +86,9 @@ fn run(cli: Cli) -> Result<(), Failure> {
         Command::Status(args) => operate::status(&args),
         Command::Estop(args) => safety::estop(&args),
         Command::Reset(args) => safety::reset(&args),
+        Command::Export(args) => runs::export(&args.run, &args.csv),
+        Command::Report(args) => runs::report(&args.run, args.plot.as_deref(), args.json),
+        Command::Replay(args) => runs::replay(&args.run, args.config.as_deref(), args.json),
         Command::Config { command } => match command {
             ConfigCommand::Show { config } => {
                 let config = load(config.as_deref())?;

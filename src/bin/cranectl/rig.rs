@@ -31,7 +31,7 @@ use crane_ipc::{
     request_kind, send, sensor_flags,
 };
 use crane_metrics::{Metrics, MetricsAccumulator};
-use crane_node::ProcessReport;
+use crane_node::{LoggerReport, ProcessReport};
 use crane_plant::State;
 use crane_sensing::Measurement;
 use crane_simulator::TickRecord;
@@ -62,6 +62,8 @@ pub struct RigOutcome {
     pub monitor: MonitorCounts,
     /// What each process reported when it stopped.
     pub processes: Vec<ProcessReport>,
+    /// What the logger wrote (absent with `--no-log`).
+    pub logger: Option<LoggerReport>,
 }
 
 /// What cranectl itself saw on the channels.
@@ -100,7 +102,52 @@ pub fn run(config: &Config, args: &RigArgs) -> Result<(), Failure> {
     print!("{}", report::table(&outcome.summary, &config));
     println!();
     print!("{}", timing_table(&outcome));
+    if let Some(l) = &outcome.logger {
+        println!();
+        print!("{}", logger_lines(l));
+    }
     Ok(())
+}
+
+/// What the logger wrote, for the text output of `run`.
+fn logger_lines(l: &LoggerReport) -> String {
+    let records: Vec<String> = l.records.iter().map(|(c, n)| format!("{c} {n}")).collect();
+    let mut out = format!(
+        "run file: {} ({} bytes; records: {})\n",
+        l.path,
+        l.bytes,
+        records.join(", ")
+    );
+    if l.wall_s > 0.0 {
+        let total: u64 = l.records.values().sum();
+        out.push_str(&format!(
+            "  logger: {:.2} % of one CPU ({:.3} s CPU in {:.1} s), {:.0} records/s\n",
+            100.0 * l.cpu_s / l.wall_s,
+            l.cpu_s,
+            l.wall_s,
+            total as f64 / l.wall_s
+        ));
+    }
+    let gaps: u64 = l.gaps.values().sum();
+    if gaps > 0 {
+        let per: Vec<String> = l
+            .gaps
+            .iter()
+            .filter(|(_, n)| **n > 0)
+            .map(|(c, n)| format!("{c} {n}"))
+            .collect();
+        out.push_str(&format!(
+            "  gaps: {} (the file records each range)\n",
+            per.join(", ")
+        ));
+    }
+    if let Some(e) = &l.write_error {
+        out.push_str(&format!(
+            "  warning: the logger stopped writing: {e}; {} records dropped\n",
+            l.dropped
+        ));
+    }
+    out
 }
 
 pub fn bench(config: &Config, args: &RigArgs) -> Result<(), Failure> {
@@ -118,6 +165,9 @@ pub fn bench(config: &Config, args: &RigArgs) -> Result<(), Failure> {
         );
     } else {
         print!("{}", bench_table(&bench, &outcome));
+        if let Some(l) = &outcome.logger {
+            print!("{}", logger_lines(l));
+        }
     }
     Ok(())
 }
@@ -173,6 +223,27 @@ pub fn execute(config: &Config, args: &RigArgs, mode: ModeArg) -> Result<RigOutc
 
     let config_file = TempConfig::write(&config, &prefix)?;
     let mut children = Children::default();
+    if !args.no_log {
+        // First, so that it records from tick 0: its subscribers are in place before
+        // anything publishes.
+        let mut log_args = vec!["--config".to_string(), config_file.path_str()];
+        if let Some(dir) = &args.log_dir {
+            log_args.extend(["--dir".to_string(), dir.display().to_string()]);
+        }
+        children.spawn(&bin_dir, "crane-logger", &log_args)?;
+        let started = Instant::now();
+        while sensor.subscribers() < 2 || verdict.subscribers() < 2 || command.subscribers() < 2 {
+            children.check_alive()?;
+            if started.elapsed() > STARTUP_TIMEOUT {
+                return Err(Failure::Runtime(format!(
+                    "the logger did not come up within {} s{}",
+                    STARTUP_TIMEOUT.as_secs(),
+                    children.stderr_tail()
+                )));
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+    }
     let sim_mode = match mode {
         ModeArg::Realtime => "realtime",
         ModeArg::Lockstep => "lockstep",
@@ -205,7 +276,7 @@ pub fn execute(config: &Config, args: &RigArgs, mode: ModeArg) -> Result<RigOutc
         && command.publishers() == 1
         && verdict.publishers() == 1
         && setpoint.subscribers() >= 1
-        && requests.subscribers() >= 3)
+        && requests.subscribers() >= if args.no_log { 3 } else { 4 })
     {
         children.check_alive()?;
         if started.elapsed() > STARTUP_TIMEOUT {
@@ -291,7 +362,7 @@ pub fn execute(config: &Config, args: &RigArgs, mode: ModeArg) -> Result<RigOutc
         }
     }
     request(&request_pub, request_kind::STOP, 0)?;
-    let processes = children.stop_all()?;
+    let (processes, logger) = children.stop_all()?;
     drain("supervisor", &verdict_sub, |v| score.last_verdict = Some(v))
         .map_err(|e| Failure::Runtime(e.to_string()))?;
     let mut counts = score.counts.clone();
@@ -324,6 +395,7 @@ pub fn execute(config: &Config, args: &RigArgs, mode: ModeArg) -> Result<RigOutc
         },
         monitor: counts,
         processes,
+        logger,
     })
 }
 
@@ -381,7 +453,12 @@ fn bin_dir(arg: Option<&Path>) -> Result<PathBuf, Failure> {
             .and_then(|p| p.parent().map(Path::to_path_buf))
             .ok_or_else(|| Failure::Runtime("cannot find the directory of cranectl".into()))?,
     };
-    for bin in ["crane-sim", "crane-supervisor", "crane-controller"] {
+    for bin in [
+        "crane-sim",
+        "crane-supervisor",
+        "crane-controller",
+        "crane-logger",
+    ] {
         if !dir.join(bin).is_file() {
             return Err(Failure::Input(format!(
                 "--bin-dir {}: no {bin} there (build it with `cargo build --release`)",
@@ -521,9 +598,10 @@ impl Children {
 
     /// Wait for every child to exit (they were asked to stop), then SIGTERM, then
     /// SIGKILL; their report lines.
-    fn stop_all(&mut self) -> Result<Vec<ProcessReport>, Failure> {
+    fn stop_all(&mut self) -> Result<(Vec<ProcessReport>, Option<LoggerReport>), Failure> {
         let deadline = Instant::now() + STOP_TIMEOUT;
         let mut reports = Vec::new();
+        let mut logger = None;
         let mut problems = Vec::new();
         for c in &mut self.0 {
             let status = loop {
@@ -553,14 +631,26 @@ impl Children {
             let until = Instant::now() + Duration::from_secs(2);
             loop {
                 c.collect();
-                let done = c
-                    .stdout_lines
-                    .iter()
-                    .any(|l| serde_json::from_str::<ProcessReport>(l).is_ok());
+                let done = c.stdout_lines.iter().any(|l| {
+                    serde_json::from_str::<ProcessReport>(l).is_ok()
+                        || serde_json::from_str::<LoggerReport>(l).is_ok()
+                });
                 if done || Instant::now() > until {
                     break;
                 }
                 std::thread::sleep(Duration::from_millis(5));
+            }
+            if c.name == "crane-logger" {
+                match c
+                    .stdout_lines
+                    .iter()
+                    .rev()
+                    .find_map(|l| serde_json::from_str::<LoggerReport>(l).ok())
+                {
+                    Some(r) if status.success() => logger = Some(r),
+                    _ => problems.push(format!("{} exited with {status}", c.name)),
+                }
+                continue;
             }
             match c
                 .stdout_lines
@@ -574,7 +664,7 @@ impl Children {
         }
         if problems.is_empty() {
             self.0.clear();
-            Ok(reports)
+            Ok((reports, logger))
         } else {
             Err(Failure::Runtime(format!(
                 "{}{}",
@@ -597,7 +687,7 @@ impl Drop for Children {
 }
 
 /// Scores the move from the samples as they come.
-struct Score {
+pub(crate) struct Score {
     accumulator: MetricsAccumulator,
     disturbance: crane_plant::Disturbance,
     period_s: f64,
@@ -611,12 +701,12 @@ struct Score {
     last_seq: Option<u64>,
     scored: u64,
     final_seen: bool,
-    counts: MonitorCounts,
+    pub(crate) counts: MonitorCounts,
     last_verdict: Option<crane_ipc::SupervisorSample>,
 }
 
 impl Score {
-    fn new(config: &Config, ticks: u64) -> Self {
+    pub(crate) fn new(config: &Config, ticks: u64) -> Self {
         Score {
             accumulator: MetricsAccumulator::new(
                 config.metrics.spec,
@@ -637,7 +727,7 @@ impl Score {
         }
     }
 
-    fn command(&mut self, c: CommandSample) {
+    pub(crate) fn command(&mut self, c: CommandSample) {
         self.counts.command_samples += 1;
         if self.start.is_none() && c.flags & command_flags::HOLDING == 0 {
             self.start = Some(c.seq);
@@ -645,7 +735,7 @@ impl Score {
         self.commands.push_back(c);
     }
 
-    fn sensor(&mut self, s: SensorSample, trajectory: &mut Trajectory) {
+    pub(crate) fn sensor(&mut self, s: SensorSample, trajectory: &mut Trajectory) {
         self.counts.sensor_samples += 1;
         if let Some(l) = self.last_seq
             && s.seq > l + 1
@@ -698,7 +788,7 @@ impl Score {
         self.final_seen
     }
 
-    fn metrics(self) -> Metrics {
+    pub(crate) fn metrics(self) -> Metrics {
         self.accumulator.finish()
     }
 }

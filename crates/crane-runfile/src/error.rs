@@ -1,0 +1,154 @@
+//! The errors of writing and reading run files.
+
+use crate::format::MAGIC;
+
+/// What stopped the reading of the records before the end of the file.
+///
+/// Every record before `offset` was read whole and checked; `whole_records` is how many
+/// channel records (not counting gap records) precede it.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ReadProblem {
+    /// The file ends inside a frame: cut short (a crash), everything before is whole.
+    #[error(
+        "the file ends inside the record at byte offset {offset}: {needed} bytes needed from \
+         there, {available} present (cut short, e.g. by a crash or because it is still being \
+         written; the {whole_records} whole records before it are intact)"
+    )]
+    Truncated {
+        /// Byte offset in the file of the incomplete frame.
+        offset: u64,
+        /// Bytes the frame needs from `offset`: 16, or 16 plus its payload length once the
+        /// length field is present.
+        needed: u64,
+        /// Bytes present from `offset` to the end of the file.
+        available: u64,
+        /// Channel records before `offset`, all intact.
+        whole_records: u64,
+    },
+    /// A frame is damaged: bad sync word, unknown channel, a length that is not the
+    /// channel's record size, or a checksum mismatch.
+    #[error(
+        "corrupt record at byte offset {offset}: {what} ({whole_records} whole records before \
+         it are intact)"
+    )]
+    Corrupt {
+        /// Byte offset in the file of the damaged frame.
+        offset: u64,
+        /// What is wrong, with what was found and what was expected.
+        what: String,
+        /// Channel records before `offset`, all intact.
+        whole_records: u64,
+    },
+}
+
+impl ReadProblem {
+    /// Byte offset in the file of the frame where reading stopped.
+    pub fn offset(&self) -> u64 {
+        match self {
+            ReadProblem::Truncated { offset, .. } | ReadProblem::Corrupt { offset, .. } => *offset,
+        }
+    }
+
+    /// Channel records before the problem, all intact.
+    pub fn whole_records(&self) -> u64 {
+        match self {
+            ReadProblem::Truncated { whole_records, .. }
+            | ReadProblem::Corrupt { whole_records, .. } => *whole_records,
+        }
+    }
+}
+
+/// An error of writing a run file, or a preamble that cannot be read.
+#[derive(Debug, thiserror::Error)]
+pub enum RunFileError {
+    /// Writing to (or flushing) the output failed.
+    #[error("I/O error on the run file: {0}")]
+    Io(#[from] std::io::Error),
+    /// The file does not start with `MAGIC`.
+    #[error("not a crane-rt run file: it starts with {}, expected {} (\"CRANERUN\")", hex(.found), hex(&MAGIC))]
+    BadMagic {
+        /// The first bytes of the file (up to 8).
+        found: Vec<u8>,
+    },
+    /// The preamble declares a format version this build does not read.
+    #[error(
+        "run-file format version {found} is not supported (this build reads version {supported})"
+    )]
+    Version {
+        /// The version in the file.
+        found: u32,
+        /// The version this build reads and writes, `FORMAT_VERSION`.
+        supported: u32,
+    },
+    /// The file ends inside the preamble (or the header length is damaged and points
+    /// beyond the end of the file).
+    #[error(
+        "the file ends inside the preamble: {needed} bytes needed, {available} present (the \
+         file was cut short before its header was written, or the header length is damaged)"
+    )]
+    ShortPreamble {
+        /// Bytes the preamble needs.
+        needed: u64,
+        /// Bytes in the file.
+        available: u64,
+    },
+    /// The header is unusable: checksum mismatch, invalid JSON, or an invalid channel table.
+    #[error("bad run-file header at byte offset {offset}: {what}")]
+    Header {
+        /// Byte offset in the file of the damaged part of the preamble.
+        offset: u64,
+        /// What is wrong, with what was found and what was expected.
+        what: String,
+    },
+    /// A `Header` given to the writer is not valid (e.g. a channel declared twice).
+    #[error("invalid run-file header: {what}")]
+    InvalidHeader {
+        /// What is wrong.
+        what: String,
+    },
+    /// A record or gap for a channel the header does not declare.
+    #[error("channel {channel} is not declared in the run-file header")]
+    UnknownChannel {
+        /// The channel id given.
+        channel: u16,
+    },
+    /// A record whose payload is not the declared record size of its channel.
+    #[error(
+        "record for channel {channel} (\"{name}\") has {got} bytes, the header declares \
+         {expected}"
+    )]
+    WrongSize {
+        /// The channel id.
+        channel: u16,
+        /// The channel's name in the header.
+        name: String,
+        /// The declared record size.
+        expected: u32,
+        /// The payload length given.
+        got: usize,
+    },
+    /// A gap whose range is empty (`from_seq > to_seq`).
+    #[error("gap for channel {channel} runs backwards: from sample {from_seq} to {to_seq}")]
+    InvalidGap {
+        /// The channel id.
+        channel: u16,
+        /// First lost sample.
+        from_seq: u64,
+        /// Last lost sample.
+        to_seq: u64,
+    },
+    /// An earlier write failed, so the output ends in a partial frame; nothing more is
+    /// written (the file stays readable to its last whole record).
+    #[error("an earlier write to this run file failed; nothing more is written to it")]
+    Failed,
+}
+
+/// `[0x43, 0x52]` as `43 52`.
+fn hex(bytes: &[u8]) -> String {
+    let parts: Vec<String> = bytes.iter().map(|b| format!("{b:02x}")).collect();
+    if parts.is_empty() {
+        "nothing (empty file)".to_owned()
+    } else {
+        parts.join(" ")
+    }
+}

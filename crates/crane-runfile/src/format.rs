@@ -1,0 +1,240 @@
+//! The byte layout: constants, the header and footer, and the encoders.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::RunFileError;
+
+/// The first 8 bytes of every run file.
+pub const MAGIC: [u8; 8] = *b"CRANERUN";
+/// The format version this crate writes and reads.
+pub const FORMAT_VERSION: u32 = 1;
+/// Frame channel ids at or above this are the format's own records.
+pub const RESERVED_CHANNELS: u16 = 0xFFF0;
+/// Channel of the gap records: payload a `GapRecord`, fixed `GAP_RECORD_LEN` (24) bytes.
+pub const GAP_CHANNEL: u16 = 0xFFF0;
+/// Channel of the end record: payload the `Footer` as JSON (variable length).
+pub const END_CHANNEL: u16 = 0xFFF1;
+/// The first 4 bytes of every frame (`FCRM` in the file, little-endian).
+pub const FRAME_SYNC: u32 = 0x4D52_4346;
+/// Bytes of a frame besides its payload: sync, channel, reserved, length, checksum.
+pub const FRAME_OVERHEAD: usize = 16;
+/// Bytes of the payload of a gap record.
+pub const GAP_RECORD_LEN: usize = 24;
+/// Bytes of the preamble besides the header JSON: magic, version, length, checksum.
+pub const PREAMBLE_FIXED_LEN: usize = 20;
+
+/// One channel declared in the header.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ChannelInfo {
+    /// Channel id used in the frames; below `RESERVED_CHANNELS`.
+    pub id: u16,
+    /// Short name, unique in the file (e.g. `state`; the CSV export names files by it).
+    pub name: String,
+    /// Name of the sample type whose bytes the payloads are (e.g. `crane_ipc::StateSample`).
+    pub type_name: String,
+    /// Bytes of every record of this channel.
+    pub record_size: u32,
+}
+
+/// The header: what the run was, and the channels it recorded.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Header {
+    /// Must be `FORMAT_VERSION`, the same as in the preamble.
+    pub format_version: u32,
+    /// Identifier of the run (the logger's choice, e.g. a timestamp).
+    pub run_id: String,
+    /// Wall-clock start of the run, nanoseconds since the Unix epoch.
+    pub start_unix_ns: u64,
+    /// Monotonic-clock start of the run, nanoseconds (the timebase of the samples).
+    pub start_monotonic_ns: u64,
+    /// Host name of the machine that ran it.
+    pub host: String,
+    /// Git revision of the binaries.
+    pub git_revision: String,
+    /// Controller name (e.g. `lqr`).
+    pub controller: String,
+    /// Free text: e.g. the controller's gains, as the caller describes them.
+    pub controller_detail: String,
+    /// The full effective configuration as run (TOML text).
+    pub config_toml: String,
+    /// The channels, each with its record size.
+    pub channels: Vec<ChannelInfo>,
+}
+
+impl Header {
+    /// Checks what the reader relies on: `format_version` is `FORMAT_VERSION`, and the
+    /// channels have distinct ids below `RESERVED_CHANNELS` and distinct non-empty names.
+    pub fn validate(&self) -> Result<(), RunFileError> {
+        self.problem()
+            .map_or(Ok(()), |what| Err(RunFileError::InvalidHeader { what }))
+    }
+
+    /// The first thing wrong with the header, if any.
+    pub(crate) fn problem(&self) -> Option<String> {
+        if self.format_version != FORMAT_VERSION {
+            return Some(format!(
+                "format_version is {}, expected {FORMAT_VERSION}",
+                self.format_version
+            ));
+        }
+        for (i, c) in self.channels.iter().enumerate() {
+            if c.id >= RESERVED_CHANNELS {
+                return Some(format!(
+                    "channel \"{}\" has id {:#06x}, in the reserved range {RESERVED_CHANNELS:#06x} and above",
+                    c.name, c.id
+                ));
+            }
+            if c.name.is_empty() {
+                return Some(format!("channel {} has an empty name", c.id));
+            }
+            for earlier in &self.channels[..i] {
+                if earlier.id == c.id {
+                    return Some(format!(
+                        "channel id {} declared twice (\"{}\" and \"{}\")",
+                        c.id, earlier.name, c.name
+                    ));
+                }
+                if earlier.name == c.name {
+                    return Some(format!(
+                        "channel name \"{}\" declared twice (ids {} and {})",
+                        c.name, earlier.id, c.id
+                    ));
+                }
+            }
+        }
+        None
+    }
+
+    /// The declared channel with this id.
+    pub fn channel(&self, id: u16) -> Option<&ChannelInfo> {
+        self.channels.iter().find(|c| c.id == id)
+    }
+}
+
+/// Samples `from_seq..=to_seq` of `channel` were lost (not recorded).
+///
+/// Encoded as: u16 channel, 6 zero bytes, u64 `from_seq`, u64 `to_seq`, little-endian:
+/// `GAP_RECORD_LEN` (24) bytes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct GapRecord {
+    /// The channel that lost samples; declared in the header.
+    pub channel: u16,
+    /// Sequence number of the first lost sample.
+    pub from_seq: u64,
+    /// Sequence number of the last lost sample (inclusive; `>= from_seq`).
+    pub to_seq: u64,
+}
+
+impl GapRecord {
+    /// Number of samples lost, `to_seq - from_seq + 1` (saturating).
+    pub fn lost(&self) -> u64 {
+        self.to_seq.saturating_sub(self.from_seq).saturating_add(1)
+    }
+
+    /// The 24-byte payload.
+    pub fn to_bytes(&self) -> [u8; GAP_RECORD_LEN] {
+        let mut b = [0u8; GAP_RECORD_LEN];
+        b[0..2].copy_from_slice(&self.channel.to_le_bytes());
+        b[8..16].copy_from_slice(&self.from_seq.to_le_bytes());
+        b[16..24].copy_from_slice(&self.to_seq.to_le_bytes());
+        b
+    }
+
+    /// Decodes a 24-byte payload; `Err` says what is wrong (non-zero padding, or a range
+    /// that runs backwards).
+    pub fn from_bytes(b: &[u8; GAP_RECORD_LEN]) -> Result<Self, String> {
+        if b[2..8].iter().any(|&x| x != 0) {
+            return Err(format!(
+                "gap record padding is {:02x?}, expected six zero bytes",
+                &b[2..8]
+            ));
+        }
+        let gap = GapRecord {
+            channel: u16::from_le_bytes([b[0], b[1]]),
+            from_seq: u64::from_le_bytes(b[8..16].try_into().expect("8 bytes")),
+            to_seq: u64::from_le_bytes(b[16..24].try_into().expect("8 bytes")),
+        };
+        if gap.from_seq > gap.to_seq {
+            return Err(format!(
+                "gap record for channel {} runs backwards: from sample {} to {}",
+                gap.channel, gap.from_seq, gap.to_seq
+            ));
+        }
+        Ok(gap)
+    }
+}
+
+/// The end record of a cleanly closed file.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub struct Footer {
+    /// Wall-clock end of the run, nanoseconds since the Unix epoch.
+    pub end_unix_ns: u64,
+    /// Per channel: `(channel id, records written)`.
+    pub records: Vec<(u16, u64)>,
+    /// Per channel: `(channel id, samples lost)`, the sum of the gap records' ranges.
+    pub gaps: Vec<(u16, u64)>,
+    /// Free text: why the run ended (e.g. `clean stop`, `operator abort`).
+    pub note: String,
+}
+
+/// The encoded size of a frame with a payload of `len` bytes.
+pub const fn frame_len(payload_len: usize) -> usize {
+    FRAME_OVERHEAD + payload_len
+}
+
+/// Append one frame to `buf` (never reallocates if `buf` has the capacity: the logger
+/// pre-allocates; `frame_len` gives the size).
+///
+/// # Panics
+///
+/// If `payload` is longer than `u32::MAX` bytes.
+pub fn encode_frame(buf: &mut Vec<u8>, channel: u16, payload: &[u8]) {
+    let len = u32::try_from(payload.len()).expect("a run-file payload is at most u32::MAX bytes");
+    let mut head = [0u8; 8];
+    head[0..2].copy_from_slice(&channel.to_le_bytes());
+    // head[2..4]: reserved, zero.
+    head[4..8].copy_from_slice(&len.to_le_bytes());
+    let mut crc = crc32fast::Hasher::new();
+    crc.update(&head);
+    crc.update(payload);
+    buf.extend_from_slice(&FRAME_SYNC.to_le_bytes());
+    buf.extend_from_slice(&head);
+    buf.extend_from_slice(payload);
+    buf.extend_from_slice(&crc.finalize().to_le_bytes());
+}
+
+/// The preamble (magic, version, header length, header JSON, header CRC) for `header`.
+///
+/// The version written is `FORMAT_VERSION`; the header is written as given (`Writer::new`
+/// checks it with `Header::validate` first; a header that fails it is refused by `read`).
+pub fn encode_preamble(header: &Header) -> Vec<u8> {
+    let json = serde_json::to_vec(header).expect("a Header always serializes to JSON");
+    let len = u32::try_from(json.len()).expect("a run-file header is at most u32::MAX bytes");
+    let mut out = Vec::with_capacity(PREAMBLE_FIXED_LEN + json.len());
+    out.extend_from_slice(&MAGIC);
+    out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+    out.extend_from_slice(&len.to_le_bytes());
+    out.extend_from_slice(&json);
+    out.extend_from_slice(&crc32fast::hash(&json).to_le_bytes());
+    out
+}
+
+/// Append a gap frame (`GAP_CHANNEL`, 24-byte payload) to `buf`; never reallocates if `buf`
+/// has `frame_len(GAP_RECORD_LEN)` bytes of spare capacity.
+pub fn encode_gap(buf: &mut Vec<u8>, gap: &GapRecord) {
+    encode_frame(buf, GAP_CHANNEL, &gap.to_bytes());
+}
+
+/// Append the end frame (`END_CHANNEL`, the footer as JSON) to `buf`.
+pub fn encode_footer(buf: &mut Vec<u8>, footer: &Footer) {
+    let start = buf.len();
+    buf.extend_from_slice(&FRAME_SYNC.to_le_bytes());
+    buf.extend_from_slice(&END_CHANNEL.to_le_bytes());
+    buf.extend_from_slice(&[0, 0, 0, 0, 0, 0]); // reserved, and the length patched below
+    serde_json::to_writer(&mut *buf, footer).expect("a Footer always serializes to JSON");
+    let payload_len = buf.len() - start - 12;
+    let len = u32::try_from(payload_len).expect("a run-file footer is at most u32::MAX bytes");
+    buf[start + 8..start + 12].copy_from_slice(&len.to_le_bytes());
+    let crc = crc32fast::hash(&buf[start + 4..]);
+    buf.extend_from_slice(&crc.to_le_bytes());
+}

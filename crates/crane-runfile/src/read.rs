@@ -1,0 +1,395 @@
+//! Reading: the preamble, the streaming frame reader, and the whole-file reader.
+
+use crate::error::{ReadProblem, RunFileError};
+use crate::format::{
+    ChannelInfo, END_CHANNEL, FORMAT_VERSION, FRAME_OVERHEAD, FRAME_SYNC, Footer, GAP_CHANNEL,
+    GAP_RECORD_LEN, GapRecord, Header, MAGIC, PREAMBLE_FIXED_LEN, RESERVED_CHANNELS,
+};
+
+/// One record read back.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Record {
+    /// The channel id, declared in the header.
+    pub channel: u16,
+    /// Byte offset of its frame in the file.
+    pub offset: u64,
+    /// The payload, the channel's record size in bytes.
+    pub payload: Vec<u8>,
+}
+
+/// A whole run file, read back.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunFile {
+    /// The header.
+    pub header: Header,
+    /// The channel records, in file order.
+    pub records: Vec<Record>,
+    /// The gap records, in file order.
+    pub gaps: Vec<GapRecord>,
+    /// The footer; `None` if the file was not closed (a crash, or still being written) or
+    /// its end record is damaged.
+    pub footer: Option<Footer>,
+    /// What stopped the reading before the end of the file, if anything.
+    pub problem: Option<ReadProblem>,
+}
+
+impl RunFile {
+    /// Records of one channel, in file order.
+    pub fn channel(&self, id: u16) -> impl Iterator<Item = &Record> {
+        self.records.iter().filter(move |r| r.channel == id)
+    }
+
+    /// The declared channel with this name.
+    pub fn channel_info(&self, name: &str) -> Option<&ChannelInfo> {
+        self.header.channels.iter().find(|c| c.name == name)
+    }
+
+    /// Whether the file ends with its end record (closed cleanly, nothing damaged after).
+    pub fn is_closed(&self) -> bool {
+        self.footer.is_some() && self.problem.is_none()
+    }
+
+    /// Per declared channel, in header order: `(channel id, records read)`.
+    pub fn record_counts(&self) -> Vec<(u16, u64)> {
+        self.header
+            .channels
+            .iter()
+            .map(|c| (c.id, self.channel(c.id).count() as u64))
+            .collect()
+    }
+
+    /// Per declared channel, in header order: `(channel id, samples lost)` according to
+    /// the gap records read.
+    pub fn lost_samples(&self) -> Vec<(u16, u64)> {
+        self.header
+            .channels
+            .iter()
+            .map(|c| {
+                let lost = self
+                    .gaps
+                    .iter()
+                    .filter(|g| g.channel == c.id)
+                    .fold(0u64, |sum, g| sum.saturating_add(g.lost()));
+                (c.id, lost)
+            })
+            .collect()
+    }
+}
+
+/// Reads the preamble: the header, and the byte offset of the first frame.
+///
+/// `Err` if the preamble is unusable: bad magic, unsupported version, the file ends
+/// inside it, header checksum mismatch, header JSON invalid, or an invalid channel table.
+pub fn read_preamble(bytes: &[u8]) -> Result<(Header, usize), RunFileError> {
+    let short = |needed: usize| RunFileError::ShortPreamble {
+        needed: needed as u64,
+        available: bytes.len() as u64,
+    };
+    let magic_len = bytes.len().min(MAGIC.len());
+    if bytes[..magic_len] != MAGIC[..magic_len] {
+        return Err(RunFileError::BadMagic {
+            found: bytes[..magic_len].to_vec(),
+        });
+    }
+    if bytes.len() < 12 {
+        return Err(short(PREAMBLE_FIXED_LEN));
+    }
+    let version = u32_at(bytes, 8);
+    if version != FORMAT_VERSION {
+        return Err(RunFileError::Version {
+            found: version,
+            supported: FORMAT_VERSION,
+        });
+    }
+    if bytes.len() < 16 {
+        return Err(short(PREAMBLE_FIXED_LEN));
+    }
+    let h = u32_at(bytes, 12) as usize;
+    let end = PREAMBLE_FIXED_LEN
+        .checked_add(h)
+        .ok_or_else(|| short(usize::MAX))?;
+    if bytes.len() < end {
+        return Err(short(end));
+    }
+    let json = &bytes[16..16 + h];
+    let stored = u32_at(bytes, 16 + h);
+    let computed = crc32fast::hash(json);
+    if stored != computed {
+        return Err(RunFileError::Header {
+            offset: (16 + h) as u64,
+            what: format!(
+                "header checksum {stored:#010x} stored, {computed:#010x} computed over the \
+                 {h} header bytes (the header is damaged)"
+            ),
+        });
+    }
+    let header: Header = serde_json::from_slice(json).map_err(|e| RunFileError::Header {
+        offset: 16,
+        what: format!("header JSON invalid: {e}"),
+    })?;
+    if let Some(what) = header.problem() {
+        return Err(RunFileError::Header { offset: 16, what });
+    }
+    Ok((header, end))
+}
+
+/// One frame read back, borrowing its payload from the file's bytes.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Frame<'a> {
+    /// A record of a declared channel.
+    Record {
+        /// The channel id.
+        channel: u16,
+        /// Byte offset of the frame in the file.
+        offset: u64,
+        /// The payload, the channel's record size in bytes.
+        payload: &'a [u8],
+    },
+    /// A gap record.
+    Gap {
+        /// Byte offset of the frame in the file.
+        offset: u64,
+        /// The lost samples.
+        gap: GapRecord,
+    },
+    /// The end record.
+    End {
+        /// Byte offset of the frame in the file.
+        offset: u64,
+        /// The footer.
+        footer: Footer,
+    },
+}
+
+/// The streaming frame reader: yields the frames in file order, each checked.
+///
+/// After the first problem (yielded as `Err`) it yields nothing more. A file cut exactly
+/// at a frame boundary ends without a problem (and without an `End` frame).
+#[derive(Debug, Clone)]
+pub struct Frames<'a> {
+    bytes: &'a [u8],
+    pos: usize,
+    /// `(id, record size)` of the declared channels, sorted by id.
+    sizes: Vec<(u16, u32)>,
+    whole_records: u64,
+    ended: bool,
+    done: bool,
+}
+
+impl<'a> Frames<'a> {
+    /// A reader of the frames of `bytes` (the whole file) from byte offset `start` (as
+    /// returned by `read_preamble`), checking them against `header`.
+    pub fn new(bytes: &'a [u8], start: usize, header: &Header) -> Self {
+        let mut sizes: Vec<(u16, u32)> = header
+            .channels
+            .iter()
+            .map(|c| (c.id, c.record_size))
+            .collect();
+        sizes.sort_unstable();
+        Frames {
+            bytes,
+            pos: start.min(bytes.len()),
+            sizes,
+            whole_records: 0,
+            ended: false,
+            done: false,
+        }
+    }
+
+    /// Byte offset of the next frame (after the last one yielded).
+    pub fn position(&self) -> usize {
+        self.pos
+    }
+
+    /// Channel records yielded so far.
+    pub fn whole_records(&self) -> u64 {
+        self.whole_records
+    }
+
+    fn size_of(&self, channel: u16) -> Option<u32> {
+        self.sizes
+            .binary_search_by_key(&channel, |&(id, _)| id)
+            .ok()
+            .map(|i| self.sizes[i].1)
+    }
+
+    fn corrupt(&self, what: String) -> ReadProblem {
+        ReadProblem::Corrupt {
+            offset: self.pos as u64,
+            what,
+            whole_records: self.whole_records,
+        }
+    }
+
+    /// Parses the frame at `self.pos`, returning it and its length.
+    fn parse(&self) -> Result<(Frame<'a>, usize), ReadProblem> {
+        let rest = &self.bytes[self.pos..];
+        let available = rest.len();
+        let offset = self.pos as u64;
+        if self.ended {
+            return Err(self.corrupt(format!(
+                "data after the end record ({available} more bytes; a closed file ends with \
+                 its end record)"
+            )));
+        }
+        if available >= 4 {
+            let sync = u32_at(rest, 0);
+            if sync != FRAME_SYNC {
+                return Err(self.corrupt(format!(
+                    "bad frame sync {sync:#010x}, expected {FRAME_SYNC:#010x}"
+                )));
+            }
+        }
+        // The payload length this channel requires; None for the end record (any length).
+        let mut required: Option<u32> = None;
+        if available >= 6 {
+            let channel = u16_at(rest, 4);
+            required = match channel {
+                GAP_CHANNEL => Some(GAP_RECORD_LEN as u32),
+                END_CHANNEL => None,
+                c if c >= RESERVED_CHANNELS => {
+                    return Err(self.corrupt(format!(
+                        "unknown channel {c} ({c:#06x}): reserved, but not defined in format \
+                         version {FORMAT_VERSION}"
+                    )));
+                }
+                c => match self.size_of(c) {
+                    Some(size) => Some(size),
+                    None => {
+                        return Err(self
+                            .corrupt(format!("unknown channel {c}: not declared in the header")));
+                    }
+                },
+            };
+        }
+        if available >= 8 {
+            let reserved = u16_at(rest, 6);
+            if reserved != 0 {
+                return Err(self.corrupt(format!("reserved field is {reserved:#06x}, expected 0")));
+            }
+        }
+        let mut needed = FRAME_OVERHEAD as u64;
+        if available >= 12 {
+            let len = u32_at(rest, 8);
+            if let Some(expected) = required
+                && len != expected
+            {
+                let channel = u16_at(rest, 4);
+                return Err(self.corrupt(format!(
+                    "payload length {len} for channel {channel}, expected its record size \
+                     {expected}"
+                )));
+            }
+            needed += u64::from(len);
+        }
+        if (available as u64) < needed {
+            return Err(ReadProblem::Truncated {
+                offset,
+                needed,
+                available: available as u64,
+                whole_records: self.whole_records,
+            });
+        }
+        let needed = needed as usize;
+        let channel = u16_at(rest, 4);
+        let payload = &rest[12..needed - 4];
+        let stored = u32_at(rest, needed - 4);
+        let computed = crc32fast::hash(&rest[4..needed - 4]);
+        if stored != computed {
+            return Err(self.corrupt(format!(
+                "checksum {stored:#010x} stored, {computed:#010x} computed"
+            )));
+        }
+        let frame = match channel {
+            GAP_CHANNEL => {
+                let bytes: &[u8; GAP_RECORD_LEN] = payload.try_into().expect("length checked");
+                let gap = GapRecord::from_bytes(bytes).map_err(|what| self.corrupt(what))?;
+                if self.size_of(gap.channel).is_none() {
+                    return Err(self.corrupt(format!(
+                        "gap record for channel {}, which is not declared in the header",
+                        gap.channel
+                    )));
+                }
+                Frame::Gap { offset, gap }
+            }
+            END_CHANNEL => {
+                let footer: Footer = serde_json::from_slice(payload)
+                    .map_err(|e| self.corrupt(format!("end record: footer JSON invalid: {e}")))?;
+                Frame::End { offset, footer }
+            }
+            channel => Frame::Record {
+                channel,
+                offset,
+                payload,
+            },
+        };
+        Ok((frame, needed))
+    }
+}
+
+impl<'a> Iterator for Frames<'a> {
+    type Item = Result<Frame<'a>, ReadProblem>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        if self.done || self.pos >= self.bytes.len() {
+            return None;
+        }
+        match self.parse() {
+            Ok((frame, len)) => {
+                self.pos += len;
+                match frame {
+                    Frame::Record { .. } => self.whole_records += 1,
+                    Frame::End { .. } => self.ended = true,
+                    Frame::Gap { .. } => {}
+                }
+                Some(Ok(frame))
+            }
+            Err(problem) => {
+                self.done = true;
+                Some(Err(problem))
+            }
+        }
+    }
+}
+
+/// Read a whole file from its bytes.
+///
+/// `Err` only if the preamble itself is unusable (bad magic, unsupported version, header
+/// length beyond the file, header checksum mismatch, header JSON invalid); anything wrong
+/// after the header is reported in `RunFile::problem`, with every whole record before it
+/// kept.
+pub fn read(bytes: &[u8]) -> Result<RunFile, RunFileError> {
+    let (header, start) = read_preamble(bytes)?;
+    let mut run = RunFile {
+        records: Vec::new(),
+        gaps: Vec::new(),
+        footer: None,
+        problem: None,
+        header,
+    };
+    for frame in Frames::new(bytes, start, &run.header) {
+        match frame {
+            Ok(Frame::Record {
+                channel,
+                offset,
+                payload,
+            }) => run.records.push(Record {
+                channel,
+                offset,
+                payload: payload.to_vec(),
+            }),
+            Ok(Frame::Gap { gap, .. }) => run.gaps.push(gap),
+            Ok(Frame::End { footer, .. }) => run.footer = Some(footer),
+            Err(problem) => run.problem = Some(problem),
+        }
+    }
+    Ok(run)
+}
+
+fn u16_at(b: &[u8], at: usize) -> u16 {
+    u16::from_le_bytes([b[at], b[at + 1]])
+}
+
+fn u32_at(b: &[u8], at: usize) -> u32 {
+    u32::from_le_bytes([b[at], b[at + 1], b[at + 2], b[at + 3]])
+}
