@@ -14,6 +14,7 @@ pub const CRANECTL: &str = env!("CARGO_BIN_EXE_cranectl");
 pub const SIM: &str = env!("CARGO_BIN_EXE_crane-sim");
 pub const SUPERVISOR: &str = env!("CARGO_BIN_EXE_crane-supervisor");
 pub const CONTROLLER: &str = env!("CARGO_BIN_EXE_crane-controller");
+pub const LOGGER: &str = env!("CARGO_BIN_EXE_crane-logger");
 
 /// One rig at a time: on two cores, parallel rigs at SCHED_FIFO would make each
 /// other's timing (and so the real-time metrics) a matter of luck.
