@@ -528,7 +528,8 @@ pub fn report(run: &Path, plot: Option<&Path>, json: bool) -> Result<(), Failure
     println!("records: {}", records.join(", "));
     let gaps: Vec<String> = rep.gaps.iter().map(|(c, n)| format!("{c} {n}")).collect();
     println!(
-        "gaps (samples the logger never received): {}",
+        "seq gaps (not received by the logger; on command and supervisor also ticks never \
+         answered, docs/run-file.md): {}",
         if gaps.is_empty() {
             "none".to_string()
         } else {
