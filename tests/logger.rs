@@ -305,3 +305,31 @@ fn run_writes_a_run_file_by_default_and_says_where() {
     );
     let _ = std::fs::remove_dir_all(cwd);
 }
+
+/// Below `logger.min_free_mib` of free space the logger refuses to start, saying how
+/// much there is and which setting asks for more (the same check stops writing during a
+/// run: `crane_node::logger`'s unit tests show a failed write stopping it cleanly).
+#[test]
+fn the_logger_refuses_to_start_on_a_full_disk() {
+    let dir = run_dir("full");
+    let config = dir.join("huge.toml");
+    std::fs::write(&config, "[logger]\nmin_free_mib = 1000000\n").unwrap();
+    let out = Command::new(LOGGER)
+        .args([
+            "--config",
+            config.to_str().unwrap(),
+            "--prefix",
+            &prefix("full"),
+            "--dir",
+            dir.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("MiB free, logger.min_free_mib = 1000000"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(dir);
+}
