@@ -38,6 +38,8 @@ pub struct Config {
     pub supervisor: SupervisorConfig,
     /// Where and how the logger writes run files.
     pub logger: LoggerConfig,
+    /// The GTS-400 board (`crane-gts400`; docs/rig.md).
+    pub gts400: Gts400Config,
     /// Faults the simulator injects (none by default).
     pub faults: Faults,
     /// Where it came from (for error messages of later stages).
@@ -90,6 +92,43 @@ pub struct SupervisorConfig {
     pub reset: crane_envelope::ResetLimits,
     /// The optional eq. (15) check (bounds from `[metrics]`): off, warn or trip.
     pub eq15: crane_envelope::Eq15Mode,
+}
+
+/// `[gts400]`: the board and its wiring (docs/rig.md). Encoder resolutions and the
+/// velocity filters are those of `[sensors]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Gts400Config {
+    /// The vendor library, an explicit path (Debian's `libgts.so` is another library).
+    pub library: std::path::PathBuf,
+    /// `GT_Open(channel, param)`.
+    pub channel: i16,
+    /// See `channel`.
+    pub param: i16,
+    /// A board configuration file for `GT_LoadConfig` (`None`: not loaded).
+    pub board_config: Option<std::path::PathBuf>,
+    /// The trolley's axis, `1..=8`.
+    pub axis: i16,
+    /// The DAC driving the servo in force (torque) mode, `1..=8`.
+    pub dac: i16,
+    /// The encoder of the trolley position (the servo motor's), `1..=8`.
+    pub position_encoder: i16,
+    /// The encoder of the swing-angle sensor, `1..=8` (not public: docs/rig.md).
+    pub angle_encoder: i16,
+    /// `+1` or `-1`: the sign that makes positive x toward the far rail end.
+    pub position_sign: f64,
+    /// `+1` or `-1`: the sign that makes theta positive as the paper defines it.
+    pub angle_sign: f64,
+    /// Force per volt of DAC output, N/V.
+    pub newton_per_volt: f64,
+    /// The largest DAC output allowed, V, `(0, 10]`.
+    pub max_volts: f64,
+    /// Zero both encoders at start-up (the trolley at the rail's origin, the payload
+    /// hanging still).
+    pub zero_encoders_at_start: bool,
+    /// The servo-enable output index for `GT_SetDoBit` (`None`: `GT_AxisOn`/`Off` only).
+    pub servo_enable_output: Option<i16>,
+    /// The general output of the brake (`None`: no brake).
+    pub brake_output: Option<i16>,
 }
 
 /// `[logger]`: the run files (docs/run-file.md).
@@ -1111,6 +1150,47 @@ pub(crate) fn validate(raw: &RawConfig, source_name: &str) -> Result<Config, Con
     let runtime = c.runtime(&raw.runtime);
     let supervisor = c.supervisor(&raw.supervisor, &control.model, control.max_force_n);
     let faults = c.faults(&raw.faults);
+    let g = &raw.gts400;
+    let index =
+        |c: &mut Checker, field: &str, v: i64| c.int(&format!("gts400.{field}"), v, 1, 8) as i16;
+    let sign = |c: &mut Checker, field: &str, v: i64| {
+        if v != 1 && v != -1 {
+            c.other(&format!("gts400.{field}"), v.to_string(), "1 or -1");
+        }
+        if v < 0 { -1.0 } else { 1.0 }
+    };
+    let optional_index = |c: &mut Checker, field: &str, v: i64| {
+        (c.int(&format!("gts400.{field}"), v, 0, 64) > 0).then_some(v as i16)
+    };
+    let gts400 = Gts400Config {
+        library: std::path::PathBuf::from(&g.library),
+        channel: c.int("gts400.channel", g.channel, 0, 16) as i16,
+        param: c.int("gts400.param", g.param, 0, 16) as i16,
+        board_config: (!g.board_config.is_empty())
+            .then(|| std::path::PathBuf::from(&g.board_config)),
+        axis: index(&mut c, "axis", g.axis),
+        dac: index(&mut c, "dac", g.dac),
+        position_encoder: index(&mut c, "position_encoder", g.position_encoder),
+        angle_encoder: index(&mut c, "angle_encoder", g.angle_encoder),
+        position_sign: sign(&mut c, "position_sign", g.position_sign),
+        angle_sign: sign(&mut c, "angle_sign", g.angle_sign),
+        newton_per_volt: c.f(
+            "gts400.newton_per_volt",
+            g.newton_per_volt,
+            open_closed(0.0, 1.0e4),
+        ),
+        max_volts: c.f("gts400.max_volts", g.max_volts, open_closed(0.0, 10.0)),
+        zero_encoders_at_start: g.zero_encoders_at_start,
+        servo_enable_output: optional_index(&mut c, "servo_enable_output", g.servo_enable_output),
+        brake_output: optional_index(&mut c, "brake_output", g.brake_output),
+    };
+    if gts400.position_encoder == gts400.angle_encoder {
+        c.other(
+            "gts400.angle_encoder",
+            gts400.angle_encoder.to_string(),
+            "an encoder other than gts400.position_encoder",
+        );
+    }
     let logger = LoggerConfig {
         dir: {
             if raw.logger.dir.trim().is_empty() {
@@ -1145,6 +1225,7 @@ pub(crate) fn validate(raw: &RawConfig, source_name: &str) -> Result<Config, Con
         runtime,
         supervisor,
         logger,
+        gts400,
         faults,
         source_name: source_name.to_string(),
         raw: raw.clone(),

@@ -31,8 +31,8 @@ mod layer;
 pub mod raw;
 
 pub use checked::{
-    Config, ControlConfig, ControllerKind, Faults, LoggerConfig, MetricsConfig, PlantConfig,
-    ProcessRealtime, RuntimeConfig, SimulationConfig, SupervisorConfig, WakeMode,
+    Config, ControlConfig, ControllerKind, Faults, Gts400Config, LoggerConfig, MetricsConfig,
+    PlantConfig, ProcessRealtime, RuntimeConfig, SimulationConfig, SupervisorConfig, WakeMode,
 };
 
 use std::fmt;

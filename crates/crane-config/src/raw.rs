@@ -18,8 +18,31 @@ pub struct RawConfig {
     pub runtime: RawRuntime,
     pub supervisor: RawSupervisor,
     pub logger: RawLogger,
+    pub gts400: RawGts400,
     #[serde(default)]
     pub faults: RawFaults,
+}
+
+/// `[gts400]`: the board.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct RawGts400 {
+    pub library: String,
+    pub channel: i64,
+    pub param: i64,
+    pub board_config: String,
+    pub axis: i64,
+    pub dac: i64,
+    pub position_encoder: i64,
+    pub angle_encoder: i64,
+    pub position_sign: i64,
+    pub angle_sign: i64,
+    pub newton_per_volt: f64,
+    pub max_volts: f64,
+    pub zero_encoders_at_start: bool,
+    pub servo_enable_output: i64,
+    pub brake_output: i64,
 }
 
 /// `[logger]`: the run files.

@@ -1,1 +1,486 @@
-//! Being written.
+//! The Googol Technology GTS-400-PV(G)-PCI motion board, as crane-rt uses it: the
+//! vendor library loaded at run time from a configured path, every symbol resolved at
+//! start-up (a missing one is named and refuses the start), and every call's return code
+//! a typed error with its meaning (docs/rig.md).
+//!
+//! The C interface as the public headers show it (verify against the header shipped
+//! with the board's SDK): every function returns `short`, 0 on success; Linux builds
+//! declare them `extern "C"`; indices of axes, encoders and DACs start at 1; `long` is C's
+//! `long` (8 bytes on 64-bit Linux), so the binding uses `c_long`/`c_ulong`, never `i32`.
+//!
+//! Debian's unrelated GNU Triangulated Surface library is also called `libgts.so`:
+//! [`Gts::load`] takes an explicit path and checks that `GT_Open` and every other symbol
+//! exist, so loading the wrong one is a clear error, not a crash.
+//!
+//! The project builds and its tests run without the board: `crates/gts-fake` exports the
+//! same symbols (a test fixture whose "hardware" is the plant model).
+
+// Calling into a C library through function pointers is unsafe by nature; it is
+// confined to this crate, each call with its safety argument.
+#![allow(unsafe_code)]
+
+use std::ffi::CString;
+use std::os::raw::{c_char, c_double, c_long, c_short, c_ulong};
+use std::path::{Path, PathBuf};
+
+/// Bits of the axis status word (`GT_GetSts`).
+pub mod status {
+    /// The servo drive reports an alarm.
+    pub const DRIVE_ALARM: i64 = 1 << 1;
+    /// Following error beyond its limit.
+    pub const FOLLOWING_ERROR: i64 = 1 << 4;
+    /// Positive limit switch.
+    pub const LIMIT_POSITIVE: i64 = 1 << 5;
+    /// Negative limit switch.
+    pub const LIMIT_NEGATIVE: i64 = 1 << 6;
+    /// The IO e-stop input.
+    pub const ESTOP: i64 = 1 << 8;
+    /// The motor (servo) is enabled.
+    pub const ENABLED: i64 = 1 << 9;
+}
+
+/// `GT_GetDi` input types.
+pub mod di {
+    /// Positive limit switches (bit `axis - 1`).
+    pub const LIMIT_POSITIVE: i16 = 0;
+    /// Negative limit switches.
+    pub const LIMIT_NEGATIVE: i16 = 1;
+    /// Drive alarms.
+    pub const ALARM: i16 = 2;
+    /// Home switches.
+    pub const HOME: i16 = 3;
+    /// General-purpose inputs.
+    pub const GENERAL: i16 = 4;
+}
+
+/// `GT_SetDoBit` output types (outputs are active-low in the vendor's examples).
+pub mod dout {
+    /// Servo enable.
+    pub const SERVO_ENABLE: i16 = 10;
+    /// Alarm clear.
+    pub const ALARM_CLEAR: i16 = 11;
+    /// General-purpose outputs (a brake, for instance).
+    pub const GENERAL: i16 = 12;
+}
+
+/// The full scale of the DAC: -32768..=32767 is -10..=+10 V.
+pub const DAC_VOLTS_FULL_SCALE: f64 = 10.0;
+
+/// The meaning of a vendor return code, as the newer headers document them.
+pub fn meaning(code: i16) -> &'static str {
+    match code {
+        0 => "success",
+        1 => "execute failed",
+        7 => "bad parameter",
+        -6 => "open or close failed (is the board open, and the driver loaded?)",
+        -7 => "DSP busy",
+        -8 => "multi-thread lock busy (retryable)",
+        -10 => "PCIe communication failed",
+        _ => "unknown code (not in the public headers)",
+    }
+}
+
+/// What can go wrong with the board.
+#[derive(Debug, thiserror::Error)]
+pub enum GtsError {
+    /// The library could not be loaded at all.
+    #[error("{path}: cannot load the GTS-400 vendor library: {reason}")]
+    Load {
+        /// The configured path.
+        path: PathBuf,
+        /// The loader's words.
+        reason: String,
+    },
+    /// The library lacks a function the driver needs: not the vendor's library, or a
+    /// version without it.
+    #[error(
+        "{path} has no {symbol}: not the GTS-400 vendor library (Debian's libgts.so is the \
+         unrelated GNU Triangulated Surface library), or a version without it; set \
+         gts400.library to the vendor's libgts.so"
+    )]
+    MissingSymbol {
+        /// The configured path.
+        path: PathBuf,
+        /// The missing function.
+        symbol: &'static str,
+    },
+    /// A call returned an error code.
+    #[error("{call} returned {code}: {}", meaning(*code))]
+    Call {
+        /// The function.
+        call: &'static str,
+        /// Its return code.
+        code: i16,
+    },
+    /// An argument the binding refuses before calling (the value and what is allowed).
+    #[error("{call}: {what}")]
+    Argument {
+        /// The function.
+        call: &'static str,
+        /// What is wrong.
+        what: String,
+    },
+}
+
+impl GtsError {
+    /// A busy board (-7 DSP busy, -8 lock busy): the call may be retried.
+    pub fn retryable(&self) -> bool {
+        matches!(self, GtsError::Call { code: -7 | -8, .. })
+    }
+
+    /// The return code, for a failed call.
+    pub fn code(&self) -> Option<i16> {
+        match self {
+            GtsError::Call { code, .. } => Some(*code),
+            _ => None,
+        }
+    }
+}
+
+// The binding is for 64-bit Linux, where C's `long` is 64 bits (the vendor's header
+// uses `long` for status words and encoder positions).
+const _: () = assert!(size_of::<c_long>() == 8 && size_of::<c_ulong>() == 8);
+
+type FnOpen = unsafe extern "C" fn(c_short, c_short) -> c_short;
+type FnVoid = unsafe extern "C" fn() -> c_short;
+type FnLoadConfig = unsafe extern "C" fn(*mut c_char) -> c_short;
+type FnAxisCount = unsafe extern "C" fn(c_short, c_short) -> c_short;
+type FnAxis = unsafe extern "C" fn(c_short) -> c_short;
+type FnEnc = unsafe extern "C" fn(c_short, *mut c_double, c_short, *mut c_ulong) -> c_short;
+type FnSetEncPos = unsafe extern "C" fn(c_short, c_long) -> c_short;
+type FnSetDac = unsafe extern "C" fn(c_short, *mut c_short, c_short) -> c_short;
+type FnGetSts = unsafe extern "C" fn(c_short, *mut c_long, c_short, *mut c_ulong) -> c_short;
+type FnStop = unsafe extern "C" fn(c_long, c_long) -> c_short;
+type FnGetDi = unsafe extern "C" fn(c_short, *mut c_long) -> c_short;
+type FnSetDoBit = unsafe extern "C" fn(c_short, c_short, c_short) -> c_short;
+
+/// Every function the driver uses, resolved at start-up.
+pub const SYMBOLS: [&str; 16] = [
+    "GT_Open",
+    "GT_Close",
+    "GT_Reset",
+    "GT_LoadConfig",
+    "GT_ClrSts",
+    "GT_AxisOn",
+    "GT_AxisOff",
+    "GT_GetEncPos",
+    "GT_GetEncVel",
+    "GT_SetEncPos",
+    "GT_ZeroPos",
+    "GT_SetDac",
+    "GT_GetSts",
+    "GT_Stop",
+    "GT_GetDi",
+    "GT_SetDoBit",
+];
+
+/// The loaded vendor library with every function resolved.
+pub struct Gts {
+    path: PathBuf,
+    open: FnOpen,
+    close: FnVoid,
+    reset: FnVoid,
+    load_config: FnLoadConfig,
+    clr_sts: FnAxisCount,
+    axis_on: FnAxis,
+    axis_off: FnAxis,
+    get_enc_pos: FnEnc,
+    get_enc_vel: FnEnc,
+    set_enc_pos: FnSetEncPos,
+    zero_pos: FnAxisCount,
+    set_dac: FnSetDac,
+    get_sts: FnGetSts,
+    stop: FnStop,
+    get_di: FnGetDi,
+    set_do_bit: FnSetDoBit,
+    // Last: the function pointers above are valid only while the library is loaded.
+    _library: libloading::Library,
+}
+
+impl std::fmt::Debug for Gts {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Gts").field("path", &self.path).finish()
+    }
+}
+
+fn check(call: &'static str, code: c_short) -> Result<(), GtsError> {
+    if code == 0 {
+        Ok(())
+    } else {
+        Err(GtsError::Call { call, code })
+    }
+}
+
+fn count(call: &'static str, n: usize) -> Result<c_short, GtsError> {
+    match c_short::try_from(n) {
+        Ok(c) if c >= 1 => Ok(c),
+        _ => Err(GtsError::Argument {
+            call,
+            what: format!("count {n} is not allowed: 1..=32767"),
+        }),
+    }
+}
+
+impl Gts {
+    /// Load the vendor library at `path` and resolve every function in [`SYMBOLS`].
+    pub fn load(path: &Path) -> Result<Gts, GtsError> {
+        // SAFETY: loading runs the library's initialisers; the path is the one the
+        // operator configured for the vendor library, which is what this crate is for.
+        let library = unsafe { libloading::Library::new(path) }.map_err(|e| GtsError::Load {
+            path: path.to_path_buf(),
+            reason: e.to_string(),
+        })?;
+        fn get<T: Copy>(
+            library: &libloading::Library,
+            path: &Path,
+            symbol: &'static str,
+        ) -> Result<T, GtsError> {
+            let name = format!("{symbol}\0");
+            // SAFETY: `T` is the function type of `symbol` in the vendor's header; the
+            // pointer is copied out and used only while `library` is alive (it is kept
+            // in the same `Gts`).
+            unsafe { library.get::<T>(name.as_bytes()) }
+                .map(|s| *s)
+                .map_err(|_| GtsError::MissingSymbol {
+                    path: path.to_path_buf(),
+                    symbol,
+                })
+        }
+        let p = path;
+        Ok(Gts {
+            path: path.to_path_buf(),
+            open: get(&library, p, "GT_Open")?,
+            close: get(&library, p, "GT_Close")?,
+            reset: get(&library, p, "GT_Reset")?,
+            load_config: get(&library, p, "GT_LoadConfig")?,
+            clr_sts: get(&library, p, "GT_ClrSts")?,
+            axis_on: get(&library, p, "GT_AxisOn")?,
+            axis_off: get(&library, p, "GT_AxisOff")?,
+            get_enc_pos: get(&library, p, "GT_GetEncPos")?,
+            get_enc_vel: get(&library, p, "GT_GetEncVel")?,
+            set_enc_pos: get(&library, p, "GT_SetEncPos")?,
+            zero_pos: get(&library, p, "GT_ZeroPos")?,
+            set_dac: get(&library, p, "GT_SetDac")?,
+            get_sts: get(&library, p, "GT_GetSts")?,
+            stop: get(&library, p, "GT_Stop")?,
+            get_di: get(&library, p, "GT_GetDi")?,
+            set_do_bit: get(&library, p, "GT_SetDoBit")?,
+            _library: library,
+        })
+    }
+
+    /// The library's path.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// `GT_Open(channel, param)`; usually `(0, 1)`.
+    pub fn open(&self, channel: i16, param: i16) -> Result<(), GtsError> {
+        // SAFETY: plain values in, a code out.
+        check("GT_Open", unsafe { (self.open)(channel, param) })
+    }
+
+    /// `GT_Close()`.
+    pub fn close(&self) -> Result<(), GtsError> {
+        // SAFETY: no arguments.
+        check("GT_Close", unsafe { (self.close)() })
+    }
+
+    /// `GT_Reset()`.
+    pub fn reset(&self) -> Result<(), GtsError> {
+        // SAFETY: no arguments.
+        check("GT_Reset", unsafe { (self.reset)() })
+    }
+
+    /// `GT_LoadConfig(file)`: the board configuration written by the vendor's tool.
+    pub fn load_config(&self, file: &Path) -> Result<(), GtsError> {
+        let c =
+            CString::new(file.as_os_str().as_encoded_bytes()).map_err(|_| GtsError::Argument {
+                call: "GT_LoadConfig",
+                what: format!("{} contains a NUL byte", file.display()),
+            })?;
+        let raw = c.into_raw();
+        // SAFETY: `raw` is a NUL-terminated string owned here for the call; the header
+        // declares `char *` but the library only reads it.
+        let code = unsafe { (self.load_config)(raw) };
+        // SAFETY: `raw` came from `CString::into_raw` above and is reclaimed once.
+        drop(unsafe { CString::from_raw(raw) });
+        check("GT_LoadConfig", code)
+    }
+
+    /// `GT_ClrSts(axis, count)`.
+    pub fn clr_sts(&self, axis: i16, count: i16) -> Result<(), GtsError> {
+        // SAFETY: plain values.
+        check("GT_ClrSts", unsafe { (self.clr_sts)(axis, count) })
+    }
+
+    /// `GT_AxisOn(axis)`: servo on.
+    pub fn axis_on(&self, axis: i16) -> Result<(), GtsError> {
+        // SAFETY: plain values.
+        check("GT_AxisOn", unsafe { (self.axis_on)(axis) })
+    }
+
+    /// `GT_AxisOff(axis)`: servo off.
+    pub fn axis_off(&self, axis: i16) -> Result<(), GtsError> {
+        // SAFETY: plain values.
+        check("GT_AxisOff", unsafe { (self.axis_off)(axis) })
+    }
+
+    /// `GT_GetEncPos(first, out, out.len(), &clock)`: counts of `out.len()` encoders
+    /// from `first`, and the board's clock.
+    pub fn enc_pos(&self, first: i16, out: &mut [f64]) -> Result<u64, GtsError> {
+        let n = count("GT_GetEncPos", out.len())?;
+        let mut clock: c_ulong = 0;
+        // SAFETY: `out` holds `n` doubles and `clock` one unsigned long, both writable
+        // for the call.
+        check("GT_GetEncPos", unsafe {
+            (self.get_enc_pos)(first, out.as_mut_ptr(), n, &mut clock)
+        })?;
+        Ok(clock)
+    }
+
+    /// `GT_GetEncVel(first, out, out.len(), &clock)`: counts per millisecond.
+    pub fn enc_vel(&self, first: i16, out: &mut [f64]) -> Result<u64, GtsError> {
+        let n = count("GT_GetEncVel", out.len())?;
+        let mut clock: c_ulong = 0;
+        // SAFETY: as in `enc_pos`.
+        check("GT_GetEncVel", unsafe {
+            (self.get_enc_vel)(first, out.as_mut_ptr(), n, &mut clock)
+        })?;
+        Ok(clock)
+    }
+
+    /// `GT_SetEncPos(encoder, value)`.
+    pub fn set_enc_pos(&self, encoder: i16, value: i64) -> Result<(), GtsError> {
+        // SAFETY: plain values (`c_long` is 64 bits on the 64-bit Linux we build for).
+        check("GT_SetEncPos", unsafe {
+            (self.set_enc_pos)(encoder, value)
+        })
+    }
+
+    /// `GT_ZeroPos(axis, count)`.
+    pub fn zero_pos(&self, axis: i16, count: i16) -> Result<(), GtsError> {
+        // SAFETY: plain values.
+        check("GT_ZeroPos", unsafe { (self.zero_pos)(axis, count) })
+    }
+
+    /// `GT_SetDac(first, values, values.len())`.
+    pub fn set_dac(&self, first: i16, values: &[i16]) -> Result<(), GtsError> {
+        let n = count("GT_SetDac", values.len())?;
+        let mut buf = [0 as c_short; 8];
+        let Some(dst) = buf.get_mut(..values.len()) else {
+            return Err(GtsError::Argument {
+                call: "GT_SetDac",
+                what: format!("{} DACs at once is not allowed: 1..=8", values.len()),
+            });
+        };
+        dst.copy_from_slice(values);
+        // SAFETY: `buf` holds at least `n` shorts; the header declares `short *` but
+        // the library only reads them.
+        check("GT_SetDac", unsafe {
+            (self.set_dac)(first, buf.as_mut_ptr(), n)
+        })
+    }
+
+    /// `GT_GetSts(first, out, out.len(), &clock)`: status words ([`status`]).
+    pub fn sts(&self, first: i16, out: &mut [i64]) -> Result<u64, GtsError> {
+        let n = count("GT_GetSts", out.len())?;
+        let mut buf = [0 as c_long; 8];
+        let Some(dst) = buf.get_mut(..out.len()) else {
+            return Err(GtsError::Argument {
+                call: "GT_GetSts",
+                what: format!("{} axes at once is not allowed: 1..=8", out.len()),
+            });
+        };
+        let mut clock: c_ulong = 0;
+        // SAFETY: `dst` holds `n` longs and `clock` one unsigned long, writable.
+        check("GT_GetSts", unsafe {
+            (self.get_sts)(first, dst.as_mut_ptr(), n, &mut clock)
+        })?;
+        for (o, v) in out.iter_mut().zip(dst.iter()) {
+            *o = *v;
+        }
+        Ok(clock)
+    }
+
+    /// `GT_Stop(mask, option)`: stop the axes in `mask` (bit `axis - 1`); `emergency`
+    /// sets the option bits of the same axes.
+    pub fn stop(&self, mask: i64, emergency: bool) -> Result<(), GtsError> {
+        let option = if emergency { mask } else { 0 };
+        // SAFETY: plain values.
+        check("GT_Stop", unsafe { (self.stop)(mask, option) })
+    }
+
+    /// `GT_GetDi(kind, &value)` ([`di`]): one bit per axis or input.
+    pub fn di(&self, kind: i16) -> Result<i64, GtsError> {
+        let mut value: c_long = 0;
+        // SAFETY: `value` is one writable long.
+        check("GT_GetDi", unsafe { (self.get_di)(kind, &mut value) })?;
+        Ok(value)
+    }
+
+    /// `GT_SetDoBit(kind, index, value)` ([`dout`]).
+    pub fn set_do_bit(&self, kind: i16, index: i16, value: i16) -> Result<(), GtsError> {
+        // SAFETY: plain values.
+        check("GT_SetDoBit", unsafe {
+            (self.set_do_bit)(kind, index, value)
+        })
+    }
+}
+
+/// The DAC value for `volts`, clamped to the DAC's range (NaN gives 0).
+pub fn dac_value(volts: f64) -> i16 {
+    if !volts.is_finite() {
+        return 0;
+    }
+    let v = (volts / DAC_VOLTS_FULL_SCALE * 32768.0).round();
+    v.clamp(-32768.0, 32767.0) as i16
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_documented_code_has_its_meaning() {
+        for (code, words) in [
+            (1, "execute failed"),
+            (7, "bad parameter"),
+            (-6, "open or close failed"),
+            (-7, "DSP busy"),
+            (-8, "multi-thread lock busy"),
+            (-10, "PCIe communication failed"),
+        ] {
+            assert!(meaning(code).starts_with(words), "{code}");
+            let e = GtsError::Call {
+                call: "GT_GetSts",
+                code,
+            };
+            assert!(
+                e.to_string()
+                    .contains(&format!("GT_GetSts returned {code}: {words}"))
+            );
+            assert_eq!(e.retryable(), code == -7 || code == -8);
+        }
+        assert!(meaning(42).contains("unknown"));
+    }
+
+    #[test]
+    fn volts_become_dac_values_clamped() {
+        assert_eq!(dac_value(0.0), 0);
+        assert_eq!(dac_value(10.0), 32767);
+        assert_eq!(dac_value(-10.0), -32768);
+        assert_eq!(dac_value(5.0), 16384);
+        assert_eq!(dac_value(99.0), 32767);
+        assert_eq!(dac_value(f64::NAN), 0);
+        assert_eq!(dac_value(f64::NEG_INFINITY), 0);
+    }
+
+    #[test]
+    fn a_missing_library_is_named() {
+        let e = Gts::load(Path::new("/nonexistent/libgts.so")).unwrap_err();
+        let text = e.to_string();
+        assert!(text.contains("/nonexistent/libgts.so"), "{text}");
+        assert!(text.contains("cannot load"), "{text}");
+    }
+}
