@@ -81,6 +81,11 @@ pub enum Command {
     ///
     /// Example: cranectl replay runs/20261215T001600Z-ab12cd34.cranerun
     Replay(ReplayArgs),
+    /// The GTS-400 board (docs/rig.md).
+    Gts {
+        #[command(subcommand)]
+        command: GtsCommand,
+    },
     /// Re-arm the supervisor, if the crane is inside the envelope and at rest; otherwise
     /// say why not.
     ///
@@ -328,4 +333,26 @@ pub struct ReplayArgs {
     /// Print the outcome as JSON.
     #[arg(long)]
     pub json: bool,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum GtsCommand {
+    /// Open the board and print its status, every encoder's count and velocity and the
+    /// inputs, live, without enabling the servo: the first thing to run on a new rig.
+    ///
+    /// Example: cranectl gts probe --config rig.toml
+    Probe(ProbeArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct ProbeArgs {
+    /// Configuration with the [gts400] table (library path, axis, encoders).
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// Print this many readings, then stop (default: until Ctrl-C).
+    #[arg(long, value_name = "N")]
+    pub count: Option<u64>,
+    /// Time between readings, ms.
+    #[arg(long, value_name = "MS", default_value_t = 200, value_parser = clap::value_parser!(u64).range(10..=10_000))]
+    pub interval_ms: u64,
 }

@@ -7,6 +7,7 @@
 mod cli;
 mod compare;
 mod doctor;
+mod gts;
 mod moves;
 mod operate;
 mod report;
@@ -88,6 +89,9 @@ fn run(cli: Cli) -> Result<(), Failure> {
         Command::Reset(args) => safety::reset(&args),
         Command::Export(args) => runs::export(&args.run, &args.csv),
         Command::Report(args) => runs::report(&args.run, args.plot.as_deref(), args.json),
+        Command::Gts {
+            command: cli::GtsCommand::Probe(args),
+        } => gts::probe(&args),
         Command::Replay(args) => runs::replay(&args.run, args.config.as_deref(), args.json),
         Command::Config { command } => match command {
             ConfigCommand::Show { config } => {

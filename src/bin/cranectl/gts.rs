@@ -1,0 +1,103 @@
+//! `cranectl gts probe`: the first thing to run on a new rig (docs/rig.md). Opens the
+//! board, prints its status, every encoder's count and velocity and the inputs, live,
+//! without ever enabling the servo.
+
+use crate::Failure;
+use crate::cli::ProbeArgs;
+use crane_gts400::{Gts, di, status};
+use std::time::{Duration, Instant};
+
+/// Encoders shown (a GTS-400 has up to 8 axes).
+const ENCODERS: usize = 8;
+
+fn board(e: crane_gts400::GtsError) -> Failure {
+    Failure::Runtime(e.to_string())
+}
+
+/// The names of the bits set in an axis status word.
+pub fn status_names(word: i64) -> String {
+    let names: Vec<&str> = [
+        (status::DRIVE_ALARM, "drive alarm"),
+        (status::FOLLOWING_ERROR, "following error"),
+        (status::LIMIT_POSITIVE, "limit +"),
+        (status::LIMIT_NEGATIVE, "limit -"),
+        (status::ESTOP, "e-stop input"),
+        (status::ENABLED, "servo on"),
+    ]
+    .into_iter()
+    .filter(|(bit, _)| word & bit != 0)
+    .map(|(_, n)| n)
+    .collect();
+    if names.is_empty() {
+        "-".into()
+    } else {
+        names.join(", ")
+    }
+}
+
+pub fn probe(args: &ProbeArgs) -> Result<(), Failure> {
+    let config = crate::load(args.config.as_deref())?;
+    let g = &config.gts400;
+    let gts = Gts::load(&g.library).map_err(board)?;
+    gts.open(g.channel, g.param).map_err(board)?;
+    let result = probe_open(&gts, args, g);
+    // Whatever happened, the board is left as found: servo off, DAC untouched, closed.
+    let closed = gts.close().map_err(board);
+    result.and(closed)
+}
+
+fn probe_open(gts: &Gts, args: &ProbeArgs, g: &crane_config::Gts400Config) -> Result<(), Failure> {
+    println!(
+        "GTS-400 at {} (GT_Open({}, {})); servo stays off. Axis {}: position encoder {}, \
+         angle encoder {} (configured). Move the trolley and the payload by hand and watch \
+         which counts change.",
+        gts.path().display(),
+        g.channel,
+        g.param,
+        g.axis,
+        g.position_encoder,
+        g.angle_encoder
+    );
+    let interval = Duration::from_millis(args.interval_ms);
+    let shutdown = crane_tick::Shutdown::install().map_err(|e| Failure::Runtime(e.to_string()))?;
+    let mut shown = 0u64;
+    while args.count.is_none_or(|n| shown < n) && !shutdown.requested() {
+        let started = Instant::now();
+        let mut pos = [0.0; ENCODERS];
+        let mut vel = [0.0; ENCODERS];
+        let clock = gts.enc_pos(1, &mut pos).map_err(board)?;
+        gts.enc_vel(1, &mut vel).map_err(board)?;
+        let mut word = [0i64];
+        gts.sts(g.axis, &mut word).map_err(board)?;
+        let mut inputs = Vec::new();
+        for (kind, name) in [
+            (di::LIMIT_POSITIVE, "limit+"),
+            (di::LIMIT_NEGATIVE, "limit-"),
+            (di::ALARM, "alarm"),
+            (di::GENERAL, "inputs"),
+        ] {
+            inputs.push(format!("{name} {:#06b}", gts.di(kind).map_err(board)?));
+        }
+        let encoders: Vec<String> = pos
+            .iter()
+            .zip(vel.iter())
+            .enumerate()
+            .map(|(i, (p, v))| format!("enc{} {:>9.0} ({:+.2}/ms)", i + 1, p, v))
+            .collect();
+        println!("clock {clock} ms");
+        println!("  {}", encoders[..4].join("  "));
+        println!("  {}", encoders[4..].join("  "));
+        println!(
+            "  axis {} status {:#06x}: {}; {}",
+            g.axis,
+            word[0],
+            status_names(word[0]),
+            inputs.join(", ")
+        );
+        shown += 1;
+        if let Some(rest) = interval.checked_sub(started.elapsed()) {
+            std::thread::sleep(rest);
+        }
+    }
+    Ok(())
+}
