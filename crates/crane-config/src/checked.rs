@@ -186,6 +186,8 @@ pub struct RuntimeConfig {
     pub lockstep_timeout_ms: u32,
     /// How the controller wakes for a new sensor sample.
     pub controller_wake: WakeMode,
+    /// The I/O process `cranectl run` starts: `crane-sim` or `crane-gts400`.
+    pub io_process: String,
     /// Poll mode: the controller reads the sensor channel this long after each tick
     /// deadline, microseconds, `0..=900`.
     pub poll_offset_us: u32,
@@ -528,7 +530,15 @@ impl Checker {
                 WakeMode::Event
             }
         };
+        if !matches!(r.io_process.as_str(), "crane-sim" | "crane-gts400") {
+            self.other(
+                "runtime.io_process",
+                format!("{:?}", r.io_process),
+                "\"crane-sim\" or \"crane-gts400\"",
+            );
+        }
         RuntimeConfig {
+            io_process: r.io_process.clone(),
             service_prefix: r.service_prefix.clone(),
             staleness_ticks: self.int("runtime.staleness_ticks", r.staleness_ticks, 1, 1000) as u32,
             verdict_staleness_ticks: self.int(

@@ -265,6 +265,7 @@ pub struct RawRuntime {
     pub command_budget_us: i64,
     pub lockstep_timeout_ms: i64,
     pub controller_wake: String,
+    pub io_process: String,
     pub poll_offset_us: i64,
     pub io: RawRealtime,
     pub controller: RawRealtime,

@@ -242,6 +242,10 @@ pub struct RigArgs {
     /// it once the simulated crane is seen at rest.
     #[arg(long)]
     pub no_arm: bool,
+    /// With runtime.io_process = "crane-gts400": arm the supervisor like in simulation
+    /// instead of waiting for an operator's `cranectl reset` (for the fake board).
+    #[arg(long, conflicts_with = "no_arm")]
+    pub arm: bool,
     /// Do not start the logger: no run file.
     #[arg(long)]
     pub no_log: bool,

@@ -189,6 +189,14 @@ fn effective(config: &Config, args: &RigArgs) -> Result<Config, Failure> {
 pub fn execute(config: &Config, args: &RigArgs, mode: ModeArg) -> Result<RigOutcome, Failure> {
     moves::check_duration(args.run.duration)?;
     let config = effective(config, args)?;
+    let board = config.runtime.io_process == "crane-gts400";
+    if board && mode == ModeArg::Lockstep {
+        return Err(Failure::Input(
+            "--mode lockstep needs the simulator: runtime.io_process = \"crane-gts400\" runs on \
+             the wall clock only"
+                .into(),
+        ));
+    }
     let ticks = moves::ticks(&config, args.run.duration);
     let prefix = config.runtime.service_prefix.clone();
     let bin_dir = bin_dir(args.bin_dir.as_deref())?;
@@ -248,16 +256,18 @@ pub fn execute(config: &Config, args: &RigArgs, mode: ModeArg) -> Result<RigOutc
         ModeArg::Realtime => "realtime",
         ModeArg::Lockstep => "lockstep",
     };
-    let mut sim_args = vec![
-        "--config".to_string(),
-        config_file.path_str(),
-        "--mode".to_string(),
-        sim_mode.to_string(),
-    ];
-    if mode == ModeArg::Lockstep {
-        sim_args.extend(["--ticks".to_string(), ticks.to_string()]);
+    let mut sim_args = vec!["--config".to_string(), config_file.path_str()];
+    if board {
+        require(&bin_dir, "crane-gts400")?;
+        children.spawn(&bin_dir, "crane-gts400", &sim_args)?;
+    } else {
+        sim_args.extend(["--mode".to_string(), sim_mode.to_string()]);
+        if mode == ModeArg::Lockstep {
+            sim_args.extend(["--ticks".to_string(), ticks.to_string()]);
+        }
+        require(&bin_dir, "crane-sim")?;
+        children.spawn(&bin_dir, "crane-sim", &sim_args)?;
     }
-    children.spawn(&bin_dir, "crane-sim", &sim_args)?;
     children.spawn(
         &bin_dir,
         "crane-supervisor",
@@ -288,9 +298,17 @@ pub fn execute(config: &Config, args: &RigArgs, mode: ModeArg) -> Result<RigOutc
         }
         std::thread::sleep(Duration::from_millis(5));
     }
-    let arm = !args.no_arm;
+    // In simulation `run` arms the supervisor itself; on the board only with --arm,
+    // otherwise it waits for an operator's `cranectl reset` (docs/safety.md, "Arming").
+    let arm = !args.no_arm && (!board || args.arm);
     if arm && mode == ModeArg::Realtime {
         arm_when_at_rest(&request_pub, &verdict_sub, &mut children)?;
+    } else if board && !args.no_arm {
+        eprintln!(
+            "waiting for the supervisor to be armed: `cranectl reset --prefix {prefix}` once \
+             the crane is at rest (cranectl run does not arm the board by itself)"
+        );
+        wait_until_armed(&verdict_sub, &mut children)?;
     }
     let target_m = config.control.target_m;
     send(
@@ -399,6 +417,25 @@ pub fn execute(config: &Config, args: &RigArgs, mode: ModeArg) -> Result<RigOutc
     })
 }
 
+/// The board without --arm: wait (up to ten minutes) for an operator's reset.
+fn wait_until_armed(
+    verdict_sub: &crane_ipc::Sub<crane_ipc::SupervisorSample>,
+    children: &mut Children,
+) -> Result<(), Failure> {
+    let started = Instant::now();
+    while started.elapsed() < Duration::from_secs(600) {
+        children.check_alive()?;
+        if safety::latest(verdict_sub, Duration::from_millis(100))?
+            .is_some_and(|v| v.state == crane_ipc::supervisor_state::ARMED)
+        {
+            return Ok(());
+        }
+    }
+    Err(Failure::Runtime(
+        "the supervisor was not armed within 10 minutes".into(),
+    ))
+}
+
 /// Real time: wait for the supervisor's first verdict, then reset it; a refusal (the
 /// simulated crane is not at rest: a `[plant.initial]` swing, say) is retried until
 /// the start-up timeout, then reported.
@@ -453,12 +490,7 @@ fn bin_dir(arg: Option<&Path>) -> Result<PathBuf, Failure> {
             .and_then(|p| p.parent().map(Path::to_path_buf))
             .ok_or_else(|| Failure::Runtime("cannot find the directory of cranectl".into()))?,
     };
-    for bin in [
-        "crane-sim",
-        "crane-supervisor",
-        "crane-controller",
-        "crane-logger",
-    ] {
+    for bin in ["crane-supervisor", "crane-controller", "crane-logger"] {
         if !dir.join(bin).is_file() {
             return Err(Failure::Input(format!(
                 "--bin-dir {}: no {bin} there (build it with `cargo build --release`)",
@@ -467,6 +499,17 @@ fn bin_dir(arg: Option<&Path>) -> Result<PathBuf, Failure> {
         }
     }
     Ok(dir)
+}
+
+fn require(dir: &Path, bin: &str) -> Result<(), Failure> {
+    if dir.join(bin).is_file() {
+        Ok(())
+    } else {
+        Err(Failure::Input(format!(
+            "--bin-dir {}: no {bin} there (build it with `cargo build --release`)",
+            dir.display()
+        )))
+    }
 }
 
 /// The effective configuration in a file the child processes read; removed on drop.
@@ -806,11 +849,21 @@ fn record(
     TickRecord {
         tick: move_tick,
         t_s,
-        truth: State {
-            x_m: s.truth[0],
-            v_m_per_s: s.truth[1],
-            theta_rad: s.truth[2],
-            omega_rad_per_s: s.truth[3],
+        // On the board there is no truth: the metrics are of what the sensors say.
+        truth: if s.flags & sensor_flags::TRUTH_VALID != 0 {
+            State {
+                x_m: s.truth[0],
+                v_m_per_s: s.truth[1],
+                theta_rad: s.truth[2],
+                omega_rad_per_s: s.truth[3],
+            }
+        } else {
+            State {
+                x_m: s.x_m,
+                v_m_per_s: s.v_m_per_s,
+                theta_rad: s.theta_rad,
+                omega_rad_per_s: s.omega_rad_per_s,
+            }
         },
         measurement: Measurement {
             position_counts: s.position_counts,
@@ -846,7 +899,7 @@ fn find<'a>(outcome: &'a RigOutcome, process: &str) -> Option<&'a ProcessReport>
 
 fn timing_table(o: &RigOutcome) -> String {
     let mut out = format!("timing ({} mode, prefix {}):\n", o.mode, o.prefix);
-    if let Some(sim) = find(o, "crane-sim") {
+    if let Some(sim) = find(o, "crane-sim").or_else(|| find(o, "crane-gts400")) {
         if o.mode == "realtime" {
             out.push_str(&format!(
                 "  tick lateness             {}\n",
@@ -925,7 +978,7 @@ pub struct BenchResult {
 
 impl From<&RigOutcome> for BenchResult {
     fn from(o: &RigOutcome) -> Self {
-        let sim = find(o, "crane-sim");
+        let sim = find(o, "crane-sim").or_else(|| find(o, "crane-gts400"));
         let ctl = find(o, "crane-controller");
         BenchResult {
             ticks: sim.map_or(0, |s| s.ticks),
