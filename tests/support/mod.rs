@@ -15,6 +15,7 @@ pub const SIM: &str = env!("CARGO_BIN_EXE_crane-sim");
 pub const SUPERVISOR: &str = env!("CARGO_BIN_EXE_crane-supervisor");
 pub const CONTROLLER: &str = env!("CARGO_BIN_EXE_crane-controller");
 pub const LOGGER: &str = env!("CARGO_BIN_EXE_crane-logger");
+pub const GTS400: &str = env!("CARGO_BIN_EXE_crane-gts400");
 
 /// One rig at a time: on two cores, parallel rigs at SCHED_FIFO would make each
 /// other's timing (and so the real-time metrics) a matter of luck.
@@ -55,8 +56,20 @@ pub struct Procs(pub Vec<(&'static str, Child)>);
 
 impl Procs {
     pub fn start(&mut self, name: &'static str, bin: &str, args: &[&str]) -> usize {
+        self.start_env(name, bin, args, &[])
+    }
+
+    /// [`Procs::start`] with extra environment variables.
+    pub fn start_env(
+        &mut self,
+        name: &'static str,
+        bin: &str,
+        args: &[&str],
+        env: &[(&str, &str)],
+    ) -> usize {
         let child = Command::new(bin)
             .args(args)
+            .envs(env.iter().copied())
             .stdin(Stdio::null())
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
@@ -186,6 +199,17 @@ pub fn start_rig(procs: &mut Procs, prefix: &str, config: Option<&str>) -> RigPr
     let sim = procs.start("crane-sim", SIM, &args);
     let supervisor = procs.start("crane-supervisor", SUPERVISOR, &args);
     let controller = procs.start("crane-controller", CONTROLLER, &args);
+    arm_once_answering(prefix);
+    RigProcs {
+        sim,
+        supervisor,
+        controller,
+    }
+}
+
+/// Wait until the controller on `prefix` answers, then arm the supervisor with
+/// `cranectl reset`, as an operator would.
+pub fn arm_once_answering(prefix: &str) {
     let watch = Watch::new(prefix);
     assert!(
         until(Duration::from_secs(30), || watch
@@ -195,9 +219,4 @@ pub fn start_rig(procs: &mut Procs, prefix: &str, config: Option<&str>) -> RigPr
         "the controller never answered"
     );
     ok(&cranectl(&["reset", "--prefix", prefix]));
-    RigProcs {
-        sim,
-        supervisor,
-        controller,
-    }
 }

@@ -350,7 +350,7 @@ pub enum GtsCommand {
 
 #[derive(Debug, Args)]
 pub struct ProbeArgs {
-    /// Configuration with the [gts400] table (library path, axis, encoders).
+    /// Configuration with the `[gts400]` table (library path, axis, encoders).
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
     /// Print this many readings, then stop (default: until Ctrl-C).

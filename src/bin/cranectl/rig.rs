@@ -366,7 +366,12 @@ pub fn execute(config: &Config, args: &RigArgs, mode: ModeArg) -> Result<RigOutc
             .map_err(|e| Failure::Runtime(e.to_string()))?;
         if score.move_done() && !stop_sent {
             // Real time: the move has run its duration; the next tick is the last.
-            request(&request_pub, request_kind::STOP, process_kind::SIMULATOR)?;
+            let io = if board {
+                process_kind::GTS400
+            } else {
+                process_kind::SIMULATOR
+            };
+            request(&request_pub, request_kind::STOP, io)?;
             stop_sent = true;
         }
         if let Some(failure) = children.exited_early() {
@@ -911,8 +916,8 @@ fn timing_table(o: &RigOutcome) -> String {
             sim.timing.latency
         ));
         out.push_str(&format!(
-            "  crane-sim: {} ticks, {} overruns, {} commands a tick late, {} missed (zero force), {} waiting for the controller; {}\n",
-            sim.ticks, sim.overruns, sim.late, sim.missed, sim.waiting, sim.scheduling
+            "  {}: {} ticks, {} overruns, {} commands a tick late, {} missed (zero force), {} waiting for the controller; {}\n",
+            sim.process, sim.ticks, sim.overruns, sim.late, sim.missed, sim.waiting, sim.scheduling
         ));
     }
     if let Some(c) = find(o, "crane-controller") {
