@@ -433,3 +433,42 @@ fn the_eq15_check_warns_or_trips_as_configured() {
         }
     }
 }
+
+/// Under systemd (`Type=notify`, `WatchdogSec=`): a process says READY=1 once it ticks,
+/// and pings WATCHDOG=1 while its loop moves (a socket of the test's stands in for
+/// systemd's).
+#[test]
+fn under_systemd_a_process_says_ready_and_pings_the_watchdog() {
+    let _one = one_rig_at_a_time();
+    let path = tmp("notify.sock");
+    let _ = std::fs::remove_file(&path);
+    let socket = std::os::unix::net::UnixDatagram::bind(&path).unwrap();
+    socket
+        .set_read_timeout(Some(Duration::from_millis(50)))
+        .unwrap();
+    let mut procs = Procs::default();
+    let p = prefix("notify");
+    procs.start_env(
+        "crane-sim",
+        SIM,
+        &["--prefix", &p],
+        &[
+            ("NOTIFY_SOCKET", path.to_str().unwrap()),
+            ("WATCHDOG_USEC", "200000"),
+        ],
+    );
+    let mut messages = Vec::new();
+    let mut buf = [0u8; 256];
+    let end = std::time::Instant::now() + Duration::from_secs(3);
+    while std::time::Instant::now() < end {
+        if let Ok(n) = socket.recv(&mut buf) {
+            messages.push(String::from_utf8_lossy(&buf[..n]).into_owned());
+        }
+    }
+    let ready = messages.iter().filter(|m| m.contains("READY=1")).count();
+    let pings = messages.iter().filter(|m| m.contains("WATCHDOG=1")).count();
+    assert_eq!(ready, 1, "{messages:?}");
+    assert!(pings >= 10, "every 100 ms while it ticks: {messages:?}");
+    drop(procs);
+    let _ = std::fs::remove_file(&path);
+}

@@ -63,7 +63,9 @@ pub fn run_controller(config: &Config, shutdown: &Shutdown) -> Result<ProcessRep
     let mut target: Option<f64> = None;
     let mut hold_at: Option<f64> = None;
 
+    crate::service::ready();
     while !shutdown.requested() {
+        crate::service::beat();
         // Wake.
         match rt.controller_wake {
             WakeMode::Event => {

@@ -302,6 +302,10 @@ fn io_loop<D: IoDevice>(
             .record_ns((published_ns - woke_ns) + (done - work_start));
         k += 1;
         l.ticks = k;
+        crate::service::beat();
+        if k == 1 {
+            crate::service::ready();
+        }
     }
     Ok(report(
         process,

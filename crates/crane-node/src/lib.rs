@@ -19,6 +19,7 @@ pub mod io;
 pub mod logger;
 pub mod process;
 pub mod record;
+pub mod service;
 pub mod supervisor;
 
 pub use common::{NodeError, ProcessReport};

@@ -238,7 +238,9 @@ pub fn run_logger(
     let mut next_flush = monotonic_ns() + flush_ns;
     let mut next_space_check = monotonic_ns() + SPACE_CHECK_NS;
     let mut stop = false;
+    crate::service::ready();
     while !stop {
+        crate::service::beat();
         sleep_until_ns(next_ns);
         next_ns += period_ns;
         stop = shutdown.requested();

@@ -64,6 +64,7 @@ pub fn start(process: &str, args: &CommonArgs) -> Result<(Config, Shutdown), Exi
     init_logging();
     let config = load_config(args).map_err(|e| bad_input(process, &e))?;
     let shutdown = Shutdown::install().map_err(|e| failed(process, &e.to_string()))?;
+    crate::service::start_watchdog(process_name(process));
     Ok((config, shutdown))
 }
 
@@ -77,4 +78,16 @@ pub fn bad_input(process: &str, message: &str) -> ExitCode {
 pub fn failed(process: &str, message: &str) -> ExitCode {
     eprintln!("{process}: error: {message}");
     ExitCode::from(1)
+}
+
+/// The process name as a `'static` string for the watchdog thread's messages.
+fn process_name(process: &str) -> &'static str {
+    match process {
+        "crane-sim" => "crane-sim",
+        "crane-gts400" => "crane-gts400",
+        "crane-controller" => "crane-controller",
+        "crane-supervisor" => "crane-supervisor",
+        "crane-logger" => "crane-logger",
+        _ => "crane process",
+    }
 }

@@ -237,7 +237,9 @@ pub fn run_supervisor(config: &Config, shutdown: &Shutdown) -> Result<ProcessRep
     let mut lost: u64 = 0;
     let mut last: Option<u64> = None;
     let mut reset_pending = false;
+    crate::service::ready();
     while !shutdown.requested() {
+        crate::service::beat();
         // Woken by a sample or by the idle timeout: either way, look at everything.
         wait("sensor-ready", &ready, IDLE_WAIT)?;
         let woke_ns = monotonic_ns();
