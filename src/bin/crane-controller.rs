@@ -4,8 +4,8 @@
 //! channel. Prints one JSON line with its counters and timing on stdout when it stops.
 
 use clap::Parser;
-use crane_node::process::{CommonArgs, bad_input, failed, start};
-use crane_node::{NodeError, run_controller};
+use crane_node::process::{CommonArgs, finish, start};
+use crane_node::run_controller;
 use std::process::ExitCode;
 
 /// The controller process of a crane-rt rig (the law in control.controller).
@@ -24,16 +24,5 @@ fn main() -> ExitCode {
         Ok(started) => started,
         Err(code) => return code,
     };
-    match run_controller(&config, &shutdown) {
-        Ok(report) => {
-            println!("{}", report.to_json_line());
-            tracing::info!(steps = report.ticks, lost = report.missed, "stopped");
-            ExitCode::SUCCESS
-        }
-        Err(
-            e @ (NodeError::Config(_)
-            | NodeError::Realtime(crane_tick::RealtimeError::InvalidConfig { .. })),
-        ) => bad_input(NAME, &e.to_string()),
-        Err(e) => failed(NAME, &e.to_string()),
-    }
+    finish(NAME, run_controller(&config, &shutdown))
 }

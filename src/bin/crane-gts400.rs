@@ -10,8 +10,8 @@
 
 use clap::Parser;
 use crane_gts400::Gts;
-use crane_node::process::{CommonArgs, bad_input, failed, start};
-use crane_node::{GtsDevice, IoOptions, Mode, NodeError, run_io};
+use crane_node::process::{CommonArgs, bad_input, failed, finish, start};
+use crane_node::{GtsDevice, IoOptions, Mode, run_io};
 use std::process::ExitCode;
 use std::sync::Arc;
 
@@ -72,14 +72,5 @@ fn main() -> ExitCode {
         Ok(()) => tracing::info!("board closed"),
         Err(e) => tracing::error!("closing the board: {e}"),
     }
-    match result {
-        Ok(report) => {
-            println!("{}", report.to_json_line());
-            ExitCode::SUCCESS
-        }
-        Err(e @ NodeError::Realtime(crane_tick::RealtimeError::InvalidConfig { .. })) => {
-            bad_input(NAME, &e.to_string())
-        }
-        Err(e) => failed(NAME, &e.to_string()),
-    }
+    finish(NAME, result)
 }

@@ -5,8 +5,8 @@
 //! Prints one JSON line with its counters and timing on stdout when it stops.
 
 use clap::{Parser, ValueEnum};
-use crane_node::process::{CommonArgs, bad_input, failed, start};
-use crane_node::{IoOptions, Mode, NodeError, SimDevice, SimHardware, run_io};
+use crane_node::process::{CommonArgs, finish, start};
+use crane_node::{IoOptions, Mode, SimDevice, SimHardware, run_io};
 use crane_simulator::SimulatedCrane;
 use std::process::ExitCode;
 
@@ -53,20 +53,5 @@ fn main() -> ExitCode {
         },
         ticks: args.ticks,
     };
-    match run_io(&mut device, &config, opts, &shutdown) {
-        Ok(report) => {
-            println!("{}", report.to_json_line());
-            tracing::info!(
-                ticks = report.ticks,
-                overruns = report.overruns,
-                missed = report.missed,
-                "stopped"
-            );
-            ExitCode::SUCCESS
-        }
-        Err(e @ NodeError::Realtime(crane_tick::RealtimeError::InvalidConfig { .. })) => {
-            bad_input(NAME, &e.to_string())
-        }
-        Err(e) => failed(NAME, &e.to_string()),
-    }
+    finish(NAME, run_io(&mut device, &config, opts, &shutdown))
 }

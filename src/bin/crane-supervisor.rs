@@ -6,8 +6,8 @@
 //! its counters and timing on stdout when it stops.
 
 use clap::Parser;
-use crane_node::process::{CommonArgs, bad_input, failed, start};
-use crane_node::{NodeError, run_supervisor};
+use crane_node::process::{CommonArgs, finish, start};
+use crane_node::run_supervisor;
 use std::process::ExitCode;
 
 /// The supervisor of a crane-rt rig: the envelope of `[supervisor]`, latched until reset.
@@ -26,16 +26,5 @@ fn main() -> ExitCode {
         Ok(started) => started,
         Err(code) => return code,
     };
-    match run_supervisor(&config, &shutdown) {
-        Ok(report) => {
-            println!("{}", report.to_json_line());
-            tracing::info!(judged = report.ticks, lost = report.missed, "stopped");
-            ExitCode::SUCCESS
-        }
-        Err(
-            e @ (NodeError::Config(_)
-            | NodeError::Realtime(crane_tick::RealtimeError::InvalidConfig { .. })),
-        ) => bad_input(NAME, &e.to_string()),
-        Err(e) => failed(NAME, &e.to_string()),
-    }
+    finish(NAME, run_supervisor(&config, &shutdown))
 }

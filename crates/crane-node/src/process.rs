@@ -1,6 +1,7 @@
 //! What the thin process binaries share: command-line flags, logging, configuration,
 //! exit codes.
 
+use crate::common::{NodeError, ProcessReport};
 use crane_config::Config;
 use crane_tick::Shutdown;
 use std::path::PathBuf;
@@ -66,6 +67,28 @@ pub fn start(process: &str, args: &CommonArgs) -> Result<(Config, Shutdown), Exi
     let shutdown = Shutdown::install().map_err(|e| failed(process, &e.to_string()))?;
     crate::service::start_watchdog(process_name(process));
     Ok((config, shutdown))
+}
+
+/// End a process loop's run: its report as one JSON line on stdout and exit code 0;
+/// or the error, with exit code 2 for bad input (the configuration) and 1 otherwise.
+pub fn finish(process: &str, result: Result<ProcessReport, NodeError>) -> ExitCode {
+    match result {
+        Ok(report) => {
+            println!("{}", report.to_json_line());
+            tracing::info!(
+                ticks = report.ticks,
+                overruns = report.overruns,
+                missed = report.missed,
+                "stopped"
+            );
+            ExitCode::SUCCESS
+        }
+        Err(
+            e @ (NodeError::Config(_)
+            | NodeError::Realtime(crane_tick::RealtimeError::InvalidConfig { .. })),
+        ) => bad_input(process, &e.to_string()),
+        Err(e) => failed(process, &e.to_string()),
+    }
 }
 
 /// Exit code 2: bad input (configuration, flags).
