@@ -78,6 +78,33 @@ pub struct ProcessReport {
 }
 
 impl ProcessReport {
+    /// The report of a loop that is not the I/O process: the I/O-only counters
+    /// (`waiting`, `late`, `rejected`, `safe`) are zero.
+    pub fn of_loop(
+        process: &str,
+        (policy, scheduling): (SchedPolicy, String),
+        ticks: u64,
+        overruns: u64,
+        missed: u64,
+        cleaned_up: u64,
+        timing: TimingSummary,
+    ) -> Self {
+        ProcessReport {
+            process: process.to_string(),
+            scheduling,
+            policy,
+            ticks,
+            overruns,
+            missed,
+            waiting: 0,
+            late: 0,
+            rejected: 0,
+            safe: 0,
+            cleaned_up,
+            timing,
+        }
+    }
+
     /// One JSON line (no newline).
     pub fn to_json_line(&self) -> String {
         serde_json::to_string(self).unwrap_or_else(|e| format!("{{\"error\":\"{e}\"}}"))

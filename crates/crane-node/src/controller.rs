@@ -170,20 +170,15 @@ pub fn run_controller(config: &Config, shutdown: &Shutdown) -> Result<ProcessRep
         }
     }
     let overruns = ticker.as_ref().map_or(0, Ticker::overruns);
-    Ok(ProcessReport {
-        process: process.to_string(),
-        scheduling: sched,
-        policy: policy_now,
-        ticks: steps,
+    Ok(ProcessReport::of_loop(
+        process,
+        (policy_now, sched),
+        steps,
         overruns,
-        missed: lost,
-        waiting: 0,
-        late: 0,
-        rejected: 0,
-        safe: 0,
-        cleaned_up: cleanup.removed,
-        timing: stats.summary(),
-    })
+        lost,
+        cleanup.removed,
+        stats.summary(),
+    ))
 }
 
 /// Operator requests for the controller; `true` on `stop`.

@@ -214,6 +214,13 @@ pub fn run_logger(
     let setpoint_sub = rig.setpoint()?.subscriber(16)?;
     let request_sub = rig.request()?.subscriber(16)?;
     let status_sub = rig.status()?.subscriber(64)?;
+    let subs = Subs {
+        sensor: sensor_sub,
+        command: command_sub,
+        verdict: verdict_sub,
+        setpoint: setpoint_sub,
+        status: status_sub,
+    };
     let status_pub = rig.status()?.publisher(&rig)?;
 
     let header = record::header(config, &run_id, start_unix_ns, monotonic_ns());
@@ -254,13 +261,7 @@ pub fn run_logger(
                 log.report_asked = true;
             }
         })?;
-        log.drain_all(
-            &sensor_sub,
-            &command_sub,
-            &verdict_sub,
-            &setpoint_sub,
-            &status_sub,
-        )?;
+        log.drain_all(&subs)?;
         if monotonic_ns() >= next_space_check {
             next_space_check += SPACE_CHECK_NS;
             if let Some(free) = free_mib(&opts.dir)
@@ -296,13 +297,7 @@ pub fn run_logger(
         }
     }
     // What came in since, then the end record.
-    log.drain_all(
-        &sensor_sub,
-        &command_sub,
-        &verdict_sub,
-        &setpoint_sub,
-        &status_sub,
-    )?;
+    log.drain_all(&subs)?;
     let footer = log.footer(start_unix_ns, &sink);
     crane_runfile::encode_footer(&mut log.batch, &footer);
     log.flush(&mut sink);
@@ -339,6 +334,16 @@ fn name(id: u16) -> &'static str {
         channel::STATUS => "status",
         _ => "unknown",
     }
+}
+
+/// The logger's subscribers to the recorded channels (requests are read apart: they
+/// also steer the loop).
+struct Subs {
+    sensor: crane_ipc::Sub<SensorSample>,
+    command: crane_ipc::Sub<CommandSample>,
+    verdict: crane_ipc::Sub<SupervisorSample>,
+    setpoint: crane_ipc::Sub<SetpointSample>,
+    status: crane_ipc::Sub<StatusSample>,
 }
 
 /// The batch and the counters.
@@ -390,14 +395,14 @@ impl Log {
         self.record(id, sample);
     }
 
-    fn drain_all(
-        &mut self,
-        sensor: &crane_ipc::Sub<SensorSample>,
-        command: &crane_ipc::Sub<CommandSample>,
-        verdict: &crane_ipc::Sub<SupervisorSample>,
-        setpoint: &crane_ipc::Sub<SetpointSample>,
-        status: &crane_ipc::Sub<StatusSample>,
-    ) -> Result<(), NodeError> {
+    fn drain_all(&mut self, subs: &Subs) -> Result<(), NodeError> {
+        let Subs {
+            sensor,
+            command,
+            verdict,
+            setpoint,
+            status,
+        } = subs;
         drain("sensor", sensor, |s| self.tick(channel::SENSOR, s.seq, &s))?;
         drain("command", command, |c| {
             self.tick(channel::COMMAND, c.seq, &c)

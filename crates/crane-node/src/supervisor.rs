@@ -307,20 +307,15 @@ pub fn run_supervisor(config: &Config, shutdown: &Shutdown) -> Result<ProcessRep
         refusals = history.refusals,
         "{process} stopping (the I/O process goes to its safe state without verdicts)"
     );
-    Ok(ProcessReport {
-        process: process.to_string(),
-        scheduling: sched,
-        policy: policy_now,
-        ticks: judged,
-        overruns: 0,
-        missed: lost,
-        waiting: 0,
-        late: 0,
-        rejected: 0,
-        safe: 0,
-        cleaned_up: cleanup.removed,
-        timing: stats.summary(),
-    })
+    Ok(ProcessReport::of_loop(
+        process,
+        (policy_now, sched),
+        judged,
+        0,
+        lost,
+        cleanup.removed,
+        stats.summary(),
+    ))
 }
 
 #[cfg(test)]
