@@ -197,6 +197,11 @@ pub struct RuntimeConfig {
     pub controller: ProcessRealtime,
     /// `crane-supervisor`.
     pub supervisor: ProcessRealtime,
+    /// The iceoryx2 configuration file every process of this rig loads (none: iceoryx2's
+    /// own search, `config/iceoryx2.toml` under the working directory first). The
+    /// installed rig names `/etc/crane/iceoryx2.toml`, which moves iceoryx2's state to
+    /// `/run/crane/iceoryx2` (docs/operations.md).
+    pub iceoryx2_config: Option<std::path::PathBuf>,
 }
 
 /// How `crane-controller` learns that a new sensor sample is there.
@@ -560,6 +565,7 @@ impl Checker {
             io: self.realtime("runtime.io", &r.io),
             controller: self.realtime("runtime.controller", &r.controller),
             supervisor: self.realtime("runtime.supervisor", &r.supervisor),
+            iceoryx2_config: self.iceoryx2_config(&r.iceoryx2_config),
         }
     }
 
@@ -671,6 +677,21 @@ impl Checker {
             estop_input: from.map(|f| (f, ticks.filter(|&t| t > 0))),
             invert_force_from_tick,
         }
+    }
+
+    fn iceoryx2_config(&mut self, path: &str) -> Option<std::path::PathBuf> {
+        if path.is_empty() {
+            return None;
+        }
+        if !path.starts_with('/') || path.len() > 255 {
+            self.other(
+                "runtime.iceoryx2_config",
+                format!("{path:?}"),
+                "\"\" (iceoryx2's own search) or an absolute path of at most 255 bytes",
+            );
+            return None;
+        }
+        Some(std::path::PathBuf::from(path))
     }
 
     fn realtime(&mut self, at: &str, r: &RawRealtime) -> ProcessRealtime {

@@ -267,6 +267,7 @@ pub struct RawRuntime {
     pub controller_wake: String,
     pub io_process: String,
     pub poll_offset_us: i64,
+    pub iceoryx2_config: String,
     pub io: RawRealtime,
     pub controller: RawRealtime,
     pub supervisor: RawRealtime,

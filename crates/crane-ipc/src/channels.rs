@@ -139,11 +139,20 @@ pub enum IpcError {
     },
     /// The iceoryx2 node could not be created.
     #[error(
-        "cannot create the iceoryx2 node {node:?}: {reason} (is /tmp/iceoryx2 writable? `cranectl doctor` checks)"
+        "cannot create the iceoryx2 node {node:?}: {reason} (is iceoryx2's root {} writable, and owned by this user? `cranectl doctor` checks)",
+        iceoryx2_root()
     )]
     Node {
         /// The node name.
         node: String,
+        /// Why.
+        reason: String,
+    },
+    /// The iceoryx2 configuration file named by `runtime.iceoryx2_config` could not be used.
+    #[error("runtime.iceoryx2_config = {path:?}: {reason}")]
+    Iceoryx2Config {
+        /// The file.
+        path: String,
         /// Why.
         reason: String,
     },
@@ -402,6 +411,34 @@ fn retrying<F, E: Debug>(
         service: service_name.to_string(),
         reason: last,
     })
+}
+
+/// The directory where iceoryx2 keeps its state (nodes, services, sockets), from the
+/// configuration in use.
+pub fn iceoryx2_root() -> String {
+    Config::global_config().global.root_path().to_string()
+}
+
+/// Make the iceoryx2 configuration file at `path` the one this process uses. Call it
+/// before anything else touches iceoryx2: a process that already uses a configuration
+/// cannot switch, and this says so instead of going on with the wrong one.
+pub fn use_iceoryx2_config(path: &std::path::Path) -> Result<(), IpcError> {
+    let shown = path.display().to_string();
+    let fail = |reason: String| IpcError::Iceoryx2Config {
+        path: shown.clone(),
+        reason,
+    };
+    let file =
+        FilePath::new(shown.as_bytes()).map_err(|e| fail(format!("not a valid path: {e:?}")))?;
+    let wanted = Config::from_file(&file).map_err(|e| fail(format!("cannot be loaded: {e:?}")))?;
+    let used = Config::setup_global_config_from_file(&file)
+        .map_err(|e| fail(format!("cannot be loaded: {e:?}")))?;
+    if *used != wanted {
+        return Err(fail(
+            "this process already uses another iceoryx2 configuration".to_string(),
+        ));
+    }
+    Ok(())
 }
 
 /// A process's handle on the services of one rig (one service prefix).

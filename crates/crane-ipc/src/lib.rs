@@ -11,6 +11,6 @@ pub mod samples;
 
 pub use channels::{
     Channel, ChannelSpec, Cleanup, Event, Ipc, IpcError, PortError, Pub, Rig, Sub, clear, drain,
-    notify, send, wait,
+    iceoryx2_root, notify, send, use_iceoryx2_config, wait,
 };
 pub use samples::*;

@@ -18,16 +18,34 @@ pub struct CommonArgs {
     pub prefix: Option<String>,
 }
 
-/// Log to stderr through `tracing` (level from `RUST_LOG`, default `info`). Under
-/// systemd stderr goes to the journal.
+/// Log through `tracing` (level from `RUST_LOG`, default `info`): to stderr, or, when
+/// systemd connected stderr to the journal (`JOURNAL_STREAM`), to the journal directly,
+/// with each event's level as its priority and its fields as journal fields
+/// (`journalctl -u crane-sim -p warning`, `-o verbose`).
 pub fn init_logging() {
-    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
-        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
-    let _ = tracing_subscriber::fmt()
-        .with_env_filter(filter)
-        .with_writer(std::io::stderr)
-        .with_target(false)
-        .try_init();
+    use tracing_subscriber::layer::SubscriberExt;
+    use tracing_subscriber::util::SubscriberInitExt;
+    let filter = || {
+        tracing_subscriber::EnvFilter::try_from_default_env()
+            .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"))
+    };
+    let journal = if stderr_is_journal() {
+        tracing_journald::layer().ok()
+    } else {
+        None
+    };
+    let _ = match journal {
+        Some(journal) => tracing_subscriber::registry()
+            .with(filter())
+            .with(journal)
+            .try_init(),
+        None => tracing_subscriber::fmt()
+            .with_env_filter(filter())
+            .with_writer(std::io::stderr)
+            .with_target(false)
+            .finish()
+            .try_init(),
+    };
     quiet_iceoryx2();
 }
 
@@ -44,6 +62,9 @@ pub fn load_config(args: &CommonArgs) -> Result<Config, String> {
         Some(p) => Config::load(p).map_err(|e| e.to_string())?,
         None => Config::default_sim(),
     };
+    if let Some(path) = &config.runtime.iceoryx2_config {
+        crane_ipc::use_iceoryx2_config(path).map_err(|e| e.to_string())?;
+    }
     match &args.prefix {
         None => Ok(config),
         Some(prefix) => {
@@ -93,14 +114,37 @@ pub fn finish(process: &str, result: Result<ProcessReport, NodeError>) -> ExitCo
 
 /// Exit code 2: bad input (configuration, flags).
 pub fn bad_input(process: &str, message: &str) -> ExitCode {
-    eprintln!("{process}: error: {message}");
+    print_error(process, message);
     ExitCode::from(2)
 }
 
 /// Exit code 1: the process could not do its work.
 pub fn failed(process: &str, message: &str) -> ExitCode {
-    eprintln!("{process}: error: {message}");
+    print_error(process, message);
     ExitCode::from(1)
+}
+
+/// Whether stderr is the journal stream systemd connected (`JOURNAL_STREAM` names its
+/// device and inode; a child of a service inherits the variable but not always the
+/// stream).
+fn stderr_is_journal() -> bool {
+    let Some(stream) = std::env::var_os("JOURNAL_STREAM") else {
+        return false;
+    };
+    let Some((dev, ino)) = stream.to_str().and_then(|s| s.split_once(':')) else {
+        return false;
+    };
+    match nix::sys::stat::fstat(std::io::stderr()) {
+        Ok(st) => dev.parse() == Ok(st.st_dev) && ino.parse() == Ok(st.st_ino),
+        Err(_) => false,
+    }
+}
+
+/// The error that ends a process, on stderr; in the journal at priority "err" (`<3>`,
+/// which journald reads as the line's priority).
+fn print_error(process: &str, message: &str) {
+    let priority = if stderr_is_journal() { "<3>" } else { "" };
+    eprintln!("{priority}{process}: error: {message}");
 }
 
 /// The process name as a `'static` string for the watchdog thread's messages.

@@ -97,6 +97,21 @@ pub enum Command {
     /// CPU frequency governor, isolated CPUs, PM QoS, and the iceoryx2 state
     /// directories (writable, no stale resources of dead processes).
     Doctor(DoctorArgs),
+    /// Install the rig's systemd services on this machine (run as root).
+    ///
+    /// Copies the process binaries and cranectl from this cranectl's directory to
+    /// /usr/local/bin; installs the units (crane.target, crane-sim, crane-gts400,
+    /// crane-controller, crane-supervisor, crane-logger) in /etc/systemd/system with
+    /// their shared drop-in; creates the system user crane (systemd-sysusers) and
+    /// /run/crane/iceoryx2 (systemd-tmpfiles); a udev rule for the PM QoS device; the
+    /// configuration /etc/crane/crane.toml and /etc/crane/iceoryx2.toml (a changed one
+    /// is kept, the shipped one written beside it as .new); and enables the chosen I/O
+    /// process as crane-io.service. Prints each step; starts nothing.
+    ///
+    /// Example: cargo build --release && sudo target/release/cranectl install
+    Install(InstallArgs),
+    /// Remove what install put on this machine (run files and the user are kept).
+    Uninstall(UninstallArgs),
     /// Show or check a configuration.
     Config {
         #[command(subcommand)]
@@ -288,6 +303,44 @@ pub struct RigSelect {
     /// iceoryx2 service prefix (default: runtime.service_prefix in the config).
     #[arg(long, value_name = "NAME")]
     pub prefix: Option<String>,
+}
+
+#[derive(Debug, Args)]
+pub struct InstallArgs {
+    /// Print the plan and change nothing.
+    #[arg(long)]
+    pub dry_run: bool,
+    /// Install into this directory as if it were / (a staging tree; absolute).
+    #[arg(long, value_name = "DIR", default_value = "/")]
+    pub root: PathBuf,
+    /// Where the binaries to install are (default: this cranectl's directory).
+    #[arg(long, value_name = "DIR")]
+    pub bin_dir: Option<PathBuf>,
+    /// The I/O process enabled as crane-io.service.
+    #[arg(long, value_enum, default_value_t = IoArg::Sim)]
+    pub io: IoArg,
+}
+
+/// The I/O process of the installed rig.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum IoArg {
+    /// crane-sim.service: the simulated crane.
+    Sim,
+    /// crane-gts400.service: the GTS-400 board (docs/rig.md).
+    Gts400,
+}
+
+#[derive(Debug, Args)]
+pub struct UninstallArgs {
+    /// Print the plan and change nothing.
+    #[arg(long)]
+    pub dry_run: bool,
+    /// Uninstall from this directory as if it were / (absolute).
+    #[arg(long, value_name = "DIR", default_value = "/")]
+    pub root: PathBuf,
+    /// Also remove the configuration in /etc/crane.
+    #[arg(long)]
+    pub purge: bool,
 }
 
 #[derive(Debug, Args)]

@@ -8,6 +8,7 @@ mod cli;
 mod compare;
 mod doctor;
 mod gts;
+mod install;
 mod moves;
 mod operate;
 mod report;
@@ -57,11 +58,21 @@ fn main() -> ExitCode {
     }
 }
 
+/// The configuration named by `--config`, else by `CRANE_CONFIG` (the installed rig's
+/// `/etc/crane/crane.toml`, docs/operations.md), else the built-in one; with its iceoryx2
+/// configuration in use from here on.
 fn load(path: Option<&std::path::Path>) -> Result<Config, Failure> {
-    Ok(match path {
+    let from_env = std::env::var_os("CRANE_CONFIG")
+        .filter(|p| !p.is_empty())
+        .map(std::path::PathBuf::from);
+    let config = match path.or(from_env.as_deref()) {
         Some(p) => Config::load(p)?,
         None => Config::default_sim(),
-    })
+    };
+    if let Some(iceoryx2) = &config.runtime.iceoryx2_config {
+        crane_ipc::use_iceoryx2_config(iceoryx2).map_err(|e| Failure::Input(e.to_string()))?;
+    }
+    Ok(config)
 }
 
 fn run(cli: Cli) -> Result<(), Failure> {
@@ -75,6 +86,8 @@ fn run(cli: Cli) -> Result<(), Failure> {
             compare::run(&config, &args)
         }
         Command::Doctor(args) => doctor::run(&args),
+        Command::Install(args) => install::install(&args),
+        Command::Uninstall(args) => install::uninstall(&args),
         Command::Run(args) => {
             let config = load(args.run.config.as_deref())?;
             rig::run(&config, &args)
