@@ -46,6 +46,28 @@ pub fn probe(args: &ProbeArgs) -> Result<(), Failure> {
     result.and(closed)
 }
 
+/// The device nodes this process holds open (after `GT_Open`: the board's), for the
+/// unit's `DeviceAllow=`.
+fn opened_devices() -> Vec<String> {
+    let Ok(fds) = std::fs::read_dir("/proc/self/fd") else {
+        return Vec::new();
+    };
+    let mut devices: Vec<String> = fds
+        .filter_map(|fd| std::fs::read_link(fd.ok()?.path()).ok())
+        .filter(|target| target.starts_with("/dev/") && !target.starts_with("/dev/pts"))
+        .map(|target| target.display().to_string())
+        .filter(|target| {
+            !matches!(
+                target.as_str(),
+                "/dev/null" | "/dev/tty" | "/dev/cpu_dma_latency"
+            )
+        })
+        .collect();
+    devices.sort();
+    devices.dedup();
+    devices
+}
+
 fn probe_open(gts: &Gts, args: &ProbeArgs, g: &crane_config::Gts400Config) -> Result<(), Failure> {
     println!(
         "GTS-400 at {} (GT_Open({}, {})); servo stays off. Axis {}: position encoder {}, \
@@ -58,6 +80,15 @@ fn probe_open(gts: &Gts, args: &ProbeArgs, g: &crane_config::Gts400Config) -> Re
         g.position_encoder,
         g.angle_encoder
     );
+    match opened_devices() {
+        devices if devices.is_empty() => println!(
+            "the vendor library holds no device under /dev open (nothing for DeviceAllow=)"
+        ),
+        devices => println!(
+            "the vendor library holds open: {} (crane-gts400.service needs DeviceAllow= for it, docs/operations.md)",
+            devices.join(", ")
+        ),
+    }
     let interval = Duration::from_millis(args.interval_ms);
     let shutdown = crane_tick::Shutdown::install().map_err(|e| Failure::Runtime(e.to_string()))?;
     let mut shown = 0u64;
