@@ -181,6 +181,17 @@ fn install_then_uninstall_a_staging_root() {
         assert!(!root.join(gone).exists(), "{gone} left behind");
     }
     assert!(config.is_file(), "the configuration is kept");
+    // --purge removes the shipped configuration, never a file of the operator's.
+    std::fs::write(root.join("etc/crane/gts400.cfg"), "board\n").unwrap();
+    let out = cranectl(&["uninstall", "--root", root_s, "--purge"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(!config.exists() && !root.join("etc/crane/iceoryx2.toml").exists());
+    assert!(root.join("etc/crane/gts400.cfg").is_file());
+    std::fs::remove_file(root.join("etc/crane/gts400.cfg")).unwrap();
     let out = cranectl(&["uninstall", "--root", root_s, "--purge"]);
     assert!(out.status.success());
     assert!(

@@ -200,6 +200,10 @@ impl Step {
                 match removed {
                     Ok(()) => Ok(()),
                     Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+                    Err(e) if e.kind() == std::io::ErrorKind::DirectoryNotEmpty => {
+                        println!("          kept {}: it holds files of yours", path.display());
+                        Ok(())
+                    }
                     Err(e) => Err(io_error("remove", path, e)),
                 }
             }
