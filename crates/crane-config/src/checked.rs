@@ -2,13 +2,14 @@
 
 use crate::raw::{
     RawAdaptive, RawAdaptivePlus, RawConfig, RawCrane, RawDisturbance, RawFaults, RawFriction,
-    RawRealtime, RawRuntime, RawSupervisor,
+    RawPlanner, RawRealtime, RawRuntime, RawSupervisor, RawTracking,
 };
 use crate::{ConfigError, FieldError};
 use crane_control::{
     Adaptive, AdaptiveFunnels, AdaptiveGains, AdaptiveOptions, AdaptiveParams, AdaptiveStart,
-    AnyController, FilterStart, ForceLimit, FrictionFeedForward, Limited, Lqr, LqrGain,
-    MatchedAdaptation, PathSpec, Smc, SmcGains,
+    AnyController, FilterStart, ForceLimit, FrictionFeedForward, FunnelSpec, Limited, Lqr, LqrGain,
+    MatchedAdaptation, PathSpec, PlannedTracking, PlannerSpec, ReplanSpec, Smc, SmcGains,
+    TrackingParams, observer::ObserverGains,
 };
 use crane_metrics::{MetricsSpec, PerformanceEnvelope};
 use crane_plant::transform::RopeGeometry;
@@ -253,15 +254,18 @@ pub enum ControllerKind {
     Adaptive,
     /// The adaptive law with the improvements of `docs/control-law.md`.
     AdaptivePlus,
+    /// A swing-limited, near time-optimal path tracked in a funnel (the default).
+    PlannedTracking,
 }
 
 impl ControllerKind {
     /// Every kind, in the order the CLI lists them.
-    pub const ALL: [ControllerKind; 4] = [
+    pub const ALL: [ControllerKind; 5] = [
         ControllerKind::Lqr,
         ControllerKind::Smc,
         ControllerKind::Adaptive,
         ControllerKind::AdaptivePlus,
+        ControllerKind::PlannedTracking,
     ];
 
     /// The name used in the config and on the command line.
@@ -271,6 +275,7 @@ impl ControllerKind {
             ControllerKind::Smc => "smc",
             ControllerKind::Adaptive => "adaptive",
             ControllerKind::AdaptivePlus => "adaptive-plus",
+            ControllerKind::PlannedTracking => "planned-tracking",
         }
     }
 
@@ -316,6 +321,8 @@ pub struct ControlConfig {
     pub adaptive: AdaptiveParams,
     /// `adaptive-plus`.
     pub adaptive_plus: AdaptiveParams,
+    /// `planned-tracking` (its priors are `model` and `identified_friction`).
+    pub tracking: TrackingParams,
 }
 
 impl ControlConfig {
@@ -346,6 +353,10 @@ impl ControlConfig {
             ControllerKind::AdaptivePlus => AnyController::Adaptive(
                 Adaptive::new(self.adaptive_plus, self.period_s)
                     .map_err(|e| design("control.adaptive_plus", e.to_string()))?,
+            ),
+            ControllerKind::PlannedTracking => AnyController::Tracking(
+                PlannedTracking::new(self.tracking, self.period_s)
+                    .map_err(|e| design("control.planner", e.to_string()))?,
             ),
         };
         Ok(Limited::new(law, ForceLimit::new(self.max_force_n)))
@@ -991,6 +1002,156 @@ impl Checker {
     }
 }
 
+impl Checker {
+    /// `[control.planner]` and `[control.tracking]`; the priors are the nominal model and
+    /// the identified friction, the force limit the actuator's.
+    fn tracking(
+        &mut self,
+        p: &RawPlanner,
+        t: &RawTracking,
+        model: CraneParams,
+        friction: Friction,
+        actuator_limit_n: f64,
+    ) -> TrackingParams {
+        const P: &str = "control.planner";
+        const T: &str = "control.tracking";
+        let swing = open_closed(0.0, 30.0);
+        let max_swing_deg = self.f(&format!("{P}.max_swing_deg"), p.max_swing_deg, swing);
+        let margin_deg = self.f(
+            &format!("{P}.swing_margin_deg"),
+            p.swing_margin_deg,
+            closed(0.0, 30.0),
+        );
+        if margin_deg >= max_swing_deg {
+            self.other(
+                &format!("{P}.swing_margin_deg"),
+                format!("{margin_deg:?}"),
+                &format!("0 <= value < {P}.max_swing_deg = {max_swing_deg}"),
+            );
+        }
+        let max_force_n = self.f(&format!("{P}.max_force_n"), p.max_force_n, MAX_FORCE);
+        if max_force_n > actuator_limit_n {
+            self.other(
+                &format!("{P}.max_force_n"),
+                format!("{max_force_n:?}"),
+                &format!("0 < value <= control.max_force_n = {actuator_limit_n}"),
+            );
+        }
+        let funnel_end_m = self.f(
+            &format!("{T}.funnel_end_m"),
+            t.funnel_end_m,
+            open_closed(0.0, 10.0),
+        );
+        let funnel_start_m = self.f(
+            &format!("{T}.funnel_start_m"),
+            t.funnel_start_m,
+            open_closed(0.0, 10.0),
+        );
+        if funnel_start_m < funnel_end_m {
+            self.other(
+                &format!("{T}.funnel_start_m"),
+                format!("{funnel_start_m:?}"),
+                &format!("{T}.funnel_end_m = {funnel_end_m} <= value <= 10"),
+            );
+        }
+        TrackingParams {
+            model,
+            friction,
+            planner: PlannerSpec {
+                max_swing_rad: max_swing_deg.to_radians(),
+                swing_margin_rad: margin_deg.to_radians(),
+                max_speed_m_per_s: self.f(
+                    &format!("{P}.max_speed_m_per_s"),
+                    p.max_speed_m_per_s,
+                    open_closed(0.0, 10.0),
+                ),
+                ramp_s: self.f(&format!("{P}.ramp_s"), p.ramp_s, closed(0.01, 2.0)),
+                max_force_n,
+                recovery_swing_rad: self
+                    .f(
+                        &format!("{P}.recovery_swing_deg"),
+                        p.recovery_swing_deg,
+                        swing,
+                    )
+                    .to_radians(),
+            },
+            poles_rad_per_s: self.array(
+                &format!("{T}.poles_rad_per_s"),
+                t.poles_rad_per_s,
+                open_closed(0.0, 200.0),
+            ),
+            observer: ObserverGains {
+                trolley_rad_per_s: self.f(
+                    &format!("{T}.trolley_observer_rad_per_s"),
+                    t.trolley_observer_rad_per_s,
+                    open_closed(0.0, 2000.0),
+                ),
+                swing_rad_per_s: self.f(
+                    &format!("{T}.swing_observer_rad_per_s"),
+                    t.swing_observer_rad_per_s,
+                    open_closed(0.0, 500.0),
+                ),
+                swing_fast_rad_per_s: self.f(
+                    &format!("{T}.swing_observer_fast_rad_per_s"),
+                    t.swing_observer_fast_rad_per_s,
+                    open_closed(0.0, 500.0),
+                ),
+                swing_fast_above_rad: self
+                    .f(
+                        &format!("{T}.swing_observer_fast_above_deg"),
+                        t.swing_observer_fast_above_deg,
+                        open_closed(0.0, 90.0),
+                    )
+                    .to_radians(),
+                mass_adaptation: self.f(
+                    &format!("{T}.mass_adaptation"),
+                    t.mass_adaptation,
+                    closed(0.0, 1.0e3),
+                ),
+                friction_adaptation: self.f(
+                    &format!("{T}.friction_adaptation"),
+                    t.friction_adaptation,
+                    closed(0.0, 1.0e3),
+                ),
+            },
+            funnel: FunnelSpec {
+                start_m: funnel_start_m,
+                end_m: funnel_end_m,
+                rate_per_s: self.f(
+                    &format!("{T}.funnel_rate_per_s"),
+                    t.funnel_rate_per_s,
+                    closed(0.0, 100.0),
+                ),
+            },
+            replan: ReplanSpec {
+                swing_error_rad: self
+                    .f(
+                        &format!("{T}.replan_swing_error_deg"),
+                        t.replan_swing_error_deg,
+                        open(0.0, 90.0),
+                    )
+                    .to_radians(),
+                position_error_m: self.f(
+                    &format!("{T}.replan_position_error_m"),
+                    t.replan_position_error_m,
+                    open_closed(0.0, 100.0),
+                ),
+                delay_s: self.f(
+                    &format!("{T}.replan_delay_s"),
+                    t.replan_delay_s,
+                    closed(0.0, 10.0),
+                ),
+                holdoff_s: self.f(
+                    &format!("{T}.replan_holdoff_s"),
+                    t.replan_holdoff_s,
+                    closed(0.0, 100.0),
+                ),
+            },
+            force_limit_n: actuator_limit_n,
+        }
+    }
+}
+
 fn given(b: bool) -> &'static str {
     if b { "given" } else { "missing" }
 }
@@ -1128,18 +1289,28 @@ pub(crate) fn validate(raw: &RawConfig, source_name: &str) -> Result<Config, Con
     let rope = RopeGeometry::from(&model);
     let adaptive = c.adaptive(&k.adaptive, rope);
     let adaptive_plus = c.adaptive_plus(&k.adaptive_plus, rope);
+    let max_force_n = c.f("control.max_force_n", k.max_force_n, MAX_FORCE);
+    let identified_friction = c.friction("control.identified_friction", &k.identified_friction);
+    let tracking = c.tracking(
+        &k.planner,
+        &k.tracking,
+        model,
+        identified_friction,
+        max_force_n,
+    );
     let control = ControlConfig {
         kind,
         period_s: c.f("control.period_s", k.period_s, PERIOD),
-        max_force_n: c.f("control.max_force_n", k.max_force_n, MAX_FORCE),
+        max_force_n,
         target_m: c.f("control.target_m", k.target_m, POSITION),
         friction_feedforward: k.friction_feedforward,
         model,
-        identified_friction: c.friction("control.identified_friction", &k.identified_friction),
+        identified_friction,
         lqr: c.lqr(&k.lqr),
         smc,
         adaptive,
         adaptive_plus,
+        tracking,
     };
     let rm = &raw.metrics;
     let metrics = MetricsConfig {
@@ -1149,6 +1320,13 @@ pub(crate) fn validate(raw: &RawConfig, source_name: &str) -> Result<Config, Con
                 rm.position_tolerance_m,
                 TOLERANCE,
             ),
+            settle_swing_rad: c
+                .f(
+                    "metrics.settle_swing_deg",
+                    rm.settle_swing_deg,
+                    open_closed(0.0, 10.0),
+                )
+                .to_radians(),
         },
         envelope: PerformanceEnvelope {
             alpha_per_s: c.f(

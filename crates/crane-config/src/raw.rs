@@ -166,6 +166,42 @@ pub struct RawControl {
     pub smc: RawSmc,
     pub adaptive: RawAdaptive,
     pub adaptive_plus: RawAdaptivePlus,
+    pub planner: RawPlanner,
+    pub tracking: RawTracking,
+}
+
+/// `[control.planner]`: the swing-limited path of `planned-tracking`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct RawPlanner {
+    pub max_swing_deg: f64,
+    pub swing_margin_deg: f64,
+    pub max_speed_m_per_s: f64,
+    pub ramp_s: f64,
+    pub max_force_n: f64,
+    pub recovery_swing_deg: f64,
+}
+
+/// `[control.tracking]`: the tracking law, observer and funnel of `planned-tracking`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct RawTracking {
+    pub poles_rad_per_s: [f64; 4],
+    pub trolley_observer_rad_per_s: f64,
+    pub swing_observer_rad_per_s: f64,
+    pub swing_observer_fast_rad_per_s: f64,
+    pub swing_observer_fast_above_deg: f64,
+    pub mass_adaptation: f64,
+    pub friction_adaptation: f64,
+    pub funnel_start_m: f64,
+    pub funnel_end_m: f64,
+    pub funnel_rate_per_s: f64,
+    pub replan_swing_error_deg: f64,
+    pub replan_position_error_m: f64,
+    pub replan_delay_s: f64,
+    pub replan_holdoff_s: f64,
 }
 
 /// `[control.adaptive]`: the paper's adaptive law.
@@ -247,6 +283,7 @@ pub struct RawSmc {
 #[allow(missing_docs)]
 pub struct RawMetrics {
     pub position_tolerance_m: f64,
+    pub settle_swing_deg: f64,
     pub eq15_alpha_per_s: f64,
     pub eq15_x0_m: f64,
     pub eq15_beta_x_m: f64,

@@ -12,6 +12,10 @@
 //! - [`Limited`]: the one place where the force limit `|u| <= u_max` is applied and
 //!   where a non-finite force is replaced by zero, so nothing else saturates twice and
 //!   no NaN reaches an actuator.
+//! - [`PlannedTracking`] (`planned-tracking`, the default): a swing-limited, near
+//!   time-optimal payload path ([`planner`]) tracked through an observer of what the
+//!   controller is not told ([`observer`]) inside a funnel of the paper's eq. (15) form
+//!   ([`tracking`]).
 //! - [`AnyController`]: the configured law, dispatched without allocation.
 //!
 //! ```
@@ -32,8 +36,11 @@ mod friction;
 pub mod funnel;
 mod limit;
 mod lqr;
+pub mod observer;
+pub mod planner;
 pub mod reference;
 mod smc;
+pub mod tracking;
 
 pub use adaptive::{
     Adaptive, AdaptiveDesignError, AdaptiveFunnels, AdaptiveGains, AdaptiveOptions, AdaptiveParams,
@@ -43,6 +50,9 @@ pub use friction::FrictionFeedForward;
 pub use limit::{Command, ForceLimit, Limited};
 pub use lqr::{Lqr, LqrDesignError, LqrGain};
 pub use smc::{Smc, SmcDesignError, SmcGains};
+pub use tracking::{
+    FunnelSpec, PlannedTracking, PlannerSpec, ReplanSpec, TrackingDesignError, TrackingParams,
+};
 
 use crane_plant::State;
 
@@ -51,6 +61,22 @@ use crane_plant::State;
 pub struct Setpoint {
     /// Target trolley position `x_d`.
     pub target_m: f64,
+}
+
+/// Where a planning law wants the crane at this tick (not published on the wire; the
+/// offline tools draw it beside the measured trajectory).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ReferencePoint {
+    /// The payload's planned horizontal position, m.
+    pub payload_m: f64,
+    /// The trolley's reference position, m.
+    pub x_m: f64,
+    /// The trolley's reference velocity, m/s.
+    pub v_m_per_s: f64,
+    /// The reference swing angle, rad.
+    pub theta_rad: f64,
+    /// The reference swing rate, rad/s.
+    pub omega_rad_per_s: f64,
 }
 
 /// Controller internals published with every command, for the logger and the operator.
@@ -62,16 +88,23 @@ pub struct Diagnostics {
     /// The sliding variable `s` (SMC).
     pub sliding_surface: f64,
     /// Error coordinates: `X = [x - x_d, x-dot, theta, theta-dot]` for LQR and SMC, the
-    /// transformed errors `z1..z4` for the adaptive law.
+    /// transformed errors `z1..z4` for the adaptive law, the payload tracking errors
+    /// `(position m, velocity m/s, acceleration m/s², jerk m/s³)` for `planned-tracking`.
     pub errors: [f64; 4],
     /// Adaptive estimates: `(theta-hat, D-hat, p-hat, 0, 0)` for the paper's law; the
     /// matched-parameter estimates `(M-hat, m_p-hat, f1-hat, f2-hat, d-hat)` for
-    /// `adaptive-plus`.
+    /// `adaptive-plus`; `(M-hat kg, m_p kg, f1-hat N, unexplained force N, funnel gain)`
+    /// for `planned-tracking`.
     pub estimates: [f64; 5],
-    /// The performance function `kappa(t)` (adaptive law).
+    /// The performance function `kappa(t)` (adaptive law), the funnel `rho(t)` in metres
+    /// (`planned-tracking`).
     pub performance_bound: f64,
-    /// The state left the domain of the law's transforms (adaptive law).
+    /// The state left the domain of the law's transforms (adaptive law), the weighted
+    /// tracking error reached the funnel's edge (`planned-tracking`; the funnel then
+    /// restarts).
     pub envelope_lost: bool,
+    /// The reference of a planning law.
+    pub reference: Option<ReferencePoint>,
 }
 
 /// The raw output of one control step, before the force limit.
@@ -94,6 +127,12 @@ pub trait Controller {
     fn reset(&mut self);
     /// One control period: the force to apply until the next step.
     fn step(&mut self, measured: &State, setpoint: &Setpoint) -> Output;
+    /// The force that was actually applied over the period before the next step (the I/O
+    /// process may have held zero force, or the limit cut it). Laws with a model of the
+    /// plant use it; by default it is ignored.
+    fn observe_applied(&mut self, force_n: f64) {
+        let _ = force_n;
+    }
     /// The control period the law was built for.
     fn period_s(&self) -> f64;
     /// Short name of the law, as in the config (`"lqr"`, `"smc"`, ...).
@@ -114,6 +153,8 @@ pub enum AnyController {
     Smc(Smc),
     /// The adaptive controller of the paper's Section III (either variant).
     Adaptive(Adaptive),
+    /// The planned, swing-limited path tracked in a funnel.
+    Tracking(PlannedTracking),
 }
 
 impl Controller for AnyController {
@@ -122,6 +163,7 @@ impl Controller for AnyController {
             AnyController::Lqr(c) => c.reset(),
             AnyController::Smc(c) => c.reset(),
             AnyController::Adaptive(c) => c.reset(),
+            AnyController::Tracking(c) => c.reset(),
         }
     }
     #[inline]
@@ -130,6 +172,15 @@ impl Controller for AnyController {
             AnyController::Lqr(c) => c.step(measured, setpoint),
             AnyController::Smc(c) => c.step(measured, setpoint),
             AnyController::Adaptive(c) => c.step(measured, setpoint),
+            AnyController::Tracking(c) => c.step(measured, setpoint),
+        }
+    }
+    fn observe_applied(&mut self, force_n: f64) {
+        match self {
+            AnyController::Lqr(c) => c.observe_applied(force_n),
+            AnyController::Smc(c) => c.observe_applied(force_n),
+            AnyController::Adaptive(c) => c.observe_applied(force_n),
+            AnyController::Tracking(c) => c.observe_applied(force_n),
         }
     }
     fn period_s(&self) -> f64 {
@@ -137,6 +188,7 @@ impl Controller for AnyController {
             AnyController::Lqr(c) => c.period_s(),
             AnyController::Smc(c) => c.period_s(),
             AnyController::Adaptive(c) => c.period_s(),
+            AnyController::Tracking(c) => c.period_s(),
         }
     }
     fn name(&self) -> &'static str {
@@ -144,6 +196,7 @@ impl Controller for AnyController {
             AnyController::Lqr(c) => c.name(),
             AnyController::Smc(c) => c.name(),
             AnyController::Adaptive(c) => c.name(),
+            AnyController::Tracking(c) => c.name(),
         }
     }
 }

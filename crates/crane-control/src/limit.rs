@@ -78,6 +78,12 @@ impl<C: Controller> Limited<C> {
         }
     }
 
+    /// Tell the law the force that was actually applied over the last period (see
+    /// [`Controller::observe_applied`]).
+    pub fn observe_applied(&mut self, force_n: f64) {
+        self.law.observe_applied(force_n);
+    }
+
     /// Reset the law.
     pub fn reset(&mut self) {
         self.law.reset();

@@ -20,19 +20,26 @@
 
 use serde::Serialize;
 
-/// The thresholds that define "arrived".
+/// The thresholds that define "arrived" and "settled".
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MetricsSpec {
     /// The trolley has arrived once `|x - x_d|` stays within this until the end.
     pub position_tolerance_m: f64,
+    /// The move has settled once, besides, `|theta|` stays within this until the end.
+    pub settle_swing_rad: f64,
 }
 
 impl MetricsSpec {
-    /// The paper's criterion: "the ultimate positioning errors are all within 3 mm".
+    /// The paper's criterion, "the ultimate positioning errors are all within 3 mm", and
+    /// a payload at rest to 0.03 deg (the paper's residual-swing figure for its own law).
     pub const PAPER: MetricsSpec = MetricsSpec {
         position_tolerance_m: 0.003,
+        settle_swing_rad: 0.03 * core::f64::consts::PI / 180.0,
     };
 }
+
+/// Blocks of the last-second window (see [`Metrics::swing_last_second_rad`]).
+const LAST_SECOND_BLOCKS: usize = 100;
 
 /// What the metrics need of one control period.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -59,6 +66,13 @@ pub struct Metrics {
     pub max_swing_rad: f64,
     /// Largest `|theta|` from the transport time to the end; `None` when not arrived.
     pub residual_swing_rad: Option<f64>,
+    /// Time from the start of the move after which both `|x - x_d|` and `|theta|` stay
+    /// within their tolerances until the end of the record: the move is over and the
+    /// payload at rest. `None` if either is outside at the end.
+    pub settled_time_s: Option<f64>,
+    /// Largest `|theta|` over the last second of the record (to within one hundredth of
+    /// a second: the window is kept as 100 block maxima).
+    pub swing_last_second_rad: f64,
     /// `|x - x_d|` at the last sample.
     pub final_position_error_m: f64,
     /// Largest `|u|`.
@@ -84,6 +98,11 @@ pub struct MetricsAccumulator {
     non_finite: u64,
     /// Start of the current unbroken stretch within tolerance.
     arrived_at_s: Option<f64>,
+    /// Start of the current unbroken stretch within both tolerances.
+    settled_at_s: Option<f64>,
+    /// Maxima of `|theta|` over blocks of `block_len` samples, a ring.
+    blocks: [f64; LAST_SECOND_BLOCKS],
+    block_len: u64,
     residual_rad: f64,
     max_swing_rad: f64,
     peak_force_n: f64,
@@ -101,6 +120,9 @@ impl MetricsAccumulator {
             samples: 0,
             non_finite: 0,
             arrived_at_s: None,
+            settled_at_s: None,
+            blocks: [0.0; LAST_SECOND_BLOCKS],
+            block_len: ((1.0 / period_s / LAST_SECOND_BLOCKS as f64).round() as u64).max(1),
             residual_rad: 0.0,
             max_swing_rad: 0.0,
             peak_force_n: 0.0,
@@ -114,12 +136,19 @@ impl MetricsAccumulator {
     pub fn push(&mut self, s: &MetricSample) {
         self.samples += 1;
         let finite = s.x_m.is_finite() && s.theta_rad.is_finite() && s.force_n.is_finite();
+        let block = ((self.samples - 1) / self.block_len) as usize % LAST_SECOND_BLOCKS;
+        if (self.samples - 1) % self.block_len == 0 {
+            self.blocks[block] = 0.0;
+        }
         if !finite {
             self.non_finite += 1;
             self.arrived_at_s = None;
+            self.settled_at_s = None;
+            self.blocks[block] = f64::INFINITY;
             self.last_error_m = f64::NAN;
             return;
         }
+        self.blocks[block] = self.blocks[block].max(s.theta_rad.abs());
         let error = (s.x_m - self.target_m).abs();
         let swing = s.theta_rad.abs();
         self.last_error_m = error;
@@ -136,6 +165,11 @@ impl MetricsAccumulator {
         } else {
             self.arrived_at_s = None;
         }
+        if error <= self.spec.position_tolerance_m && swing <= self.spec.settle_swing_rad {
+            self.settled_at_s.get_or_insert(s.t_s);
+        } else {
+            self.settled_at_s = None;
+        }
     }
 
     /// The metrics of everything pushed so far.
@@ -144,6 +178,8 @@ impl MetricsAccumulator {
             transport_time_s: self.arrived_at_s,
             max_swing_rad: self.max_swing_rad,
             residual_swing_rad: self.arrived_at_s.map(|_| self.residual_rad),
+            settled_time_s: self.settled_at_s,
+            swing_last_second_rad: self.blocks.iter().copied().fold(0.0, f64::max),
             final_position_error_m: self.last_error_m,
             peak_force_n: self.peak_force_n,
             control_effort_n2_s: self.effort,
@@ -234,6 +270,52 @@ mod tests {
         assert_eq!(m.peak_force_n, 2.0);
         assert!((m.control_effort_n2_s - 6.0 * 4.0 * 0.5).abs() < 1e-12);
         assert_eq!(m.duration_s, 3.0);
+    }
+
+    #[test]
+    fn settled_needs_the_swing_inside_too_and_the_last_second_is_scored() {
+        // 1 ms samples: in position from 1 s on, the swing under 0.03 deg from 2.5 s on.
+        let mut acc = MetricsAccumulator::new(MetricsSpec::PAPER, 1.0, 0.001);
+        for k in 0..5000 {
+            let t = k as f64 * 0.001;
+            let x = if t < 1.0 { 0.0 } else { 1.0 };
+            let swing = if t < 2.5 {
+                0.01
+            } else {
+                1e-4 * (k % 7) as f64 / 7.0
+            };
+            acc.push(&MetricSample {
+                t_s: t,
+                x_m: x,
+                theta_rad: swing,
+                force_n: 0.0,
+            });
+        }
+        let m = acc.finish();
+        assert_eq!(m.transport_time_s, Some(1.0));
+        assert_eq!(m.settled_time_s, Some(2.5));
+        assert!(m.swing_last_second_rad < 1e-4 && m.swing_last_second_rad > 0.8e-4);
+        // A swing in the last second shows; one just before it does not.
+        let mut acc = MetricsAccumulator::new(MetricsSpec::PAPER, 1.0, 0.001);
+        for k in 0..3000 {
+            let t = k as f64 * 0.001;
+            let swing = if k == 1990 {
+                0.5
+            } else if k == 2500 {
+                0.2
+            } else {
+                0.0
+            };
+            acc.push(&MetricSample {
+                t_s: t,
+                x_m: 1.0,
+                theta_rad: swing,
+                force_n: 0.0,
+            });
+        }
+        let m = acc.finish();
+        assert_eq!(m.swing_last_second_rad, 0.2);
+        assert_eq!(m.settled_time_s, Some(2.501));
     }
 
     #[test]

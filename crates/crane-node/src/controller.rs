@@ -122,6 +122,9 @@ pub fn run_controller(config: &Config, shutdown: &Shutdown) -> Result<ProcessRep
             theta_rad: sample.theta_rad,
             omega_rad_per_s: sample.omega_rad_per_s,
         };
+        // What the I/O process really applied over the last tick (zero while it held the
+        // safe state): the model-based laws predict with it.
+        law.observe_applied(sample.applied_force_n);
         let t0 = monotonic_ns();
         let c = law.step(&measured, &Setpoint { target_m: x_d });
         let t1 = monotonic_ns();

@@ -70,10 +70,23 @@ impl Disturbance {
         }
     }
 
-    /// `true` when a payload kick falls in the period `[t0_s, t1_s)`.
+    /// `true` when a payload kick falls in the control period that starts at `t0_s` and
+    /// lasts `period_s`, `[t0_s, t0_s + period_s)`.
+    ///
+    /// Period boundaries are compared in whole periods, with a margin of a millionth of
+    /// one: the callers compute `t0_s` as `tick * period_s`, and in floating point
+    /// `2299 * 0.001 + 0.001` and `2300 * 0.001` differ by one rounding, so a kick at
+    /// exactly 2.3 s would otherwise fall in neither period.
     #[inline]
-    pub fn kicks_in(&self, t0_s: f64, t1_s: f64) -> bool {
-        matches!(*self, Disturbance::PayloadKick { time_s, .. } if time_s >= t0_s && time_s < t1_s)
+    pub fn kicks_in(&self, t0_s: f64, period_s: f64) -> bool {
+        match *self {
+            Disturbance::PayloadKick { time_s, .. } if period_s > 0.0 => {
+                let start = t0_s / period_s;
+                let kick = time_s / period_s;
+                kick >= start - 1e-6 && kick < start + 1.0 - 1e-6
+            }
+            _ => false,
+        }
     }
 
     /// Apply a [`Disturbance::PayloadKick`] to `state` (identity for other kinds).

@@ -78,7 +78,7 @@ impl Plant {
     /// control force `u_n` held over the period.
     pub fn advance(&self, state: State, t_s: f64, u_n: f64) -> State {
         let mut s = state;
-        if self.disturbance.kicks_in(t_s, t_s + self.period_s) {
+        if self.disturbance.kicks_in(t_s, self.period_s) {
             s = self.disturbance.apply_kick(&self.params, s);
         }
         let h = self.period_s / f64::from(self.substeps);

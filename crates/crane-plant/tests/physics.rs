@@ -156,6 +156,23 @@ fn kick_is_applied_once_in_the_period_that_contains_it() {
     assert!(omegas[11] < omegas[10], "and only once");
 }
 
+#[test]
+fn a_kick_on_a_tick_boundary_is_applied_exactly_once() {
+    // The simulator computes tick times as k * T; a kick at a time that is a whole number
+    // of periods must land in exactly one of them whatever the rounding.
+    for k in [700_u32, 2300, 2900, 4000, 5100, 9999] {
+        let time_s = f64::from(k) / 1000.0;
+        let kick = Disturbance::PayloadKick {
+            time_s,
+            delta_omega_rad_per_s: 0.3,
+        };
+        let applied = (0..12_000_u32)
+            .filter(|&i| kick.kicks_in(f64::from(i) * 0.001, 0.001))
+            .collect::<Vec<_>>();
+        assert_eq!(applied, vec![k], "kick at {time_s} s");
+    }
+}
+
 /// Central finite difference of the transformed coordinates along the true trajectory,
 /// Richardson-extrapolated (steps h and h/2) so its O(h²) error cancels: the friction's
 /// tanh, steep near x-dot = 0, makes that error visible otherwise.

@@ -152,6 +152,9 @@ pub fn run_closed_loop(
         let truth = crane.state();
         let measurement = crane.sample();
         let command = controller.step(&measurement.estimate, &setpoint);
+        // What the actuator applies is the limited force: the model-based laws predict
+        // with it, as they do with the I/O process's `applied_force_n` on the rig.
+        controller.observe_applied(command.force_n);
         let record = TickRecord {
             tick: crane.tick(),
             t_s,

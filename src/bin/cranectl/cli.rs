@@ -146,6 +146,9 @@ pub enum ControllerArg {
     Adaptive,
     /// The adaptive controller with the improvements of docs/control-law.md.
     AdaptivePlus,
+    /// The default: a swing-limited, near time-optimal path tracked in a funnel, with
+    /// on-line estimates of mass and friction (docs/control-law.md).
+    PlannedTracking,
 }
 
 impl ControllerArg {
@@ -155,6 +158,7 @@ impl ControllerArg {
             ControllerArg::Smc => "smc",
             ControllerArg::Adaptive => "adaptive",
             ControllerArg::AdaptivePlus => "adaptive-plus",
+            ControllerArg::PlannedTracking => "planned-tracking",
         }
     }
 }

@@ -892,6 +892,7 @@ fn record(
                 estimates: c.estimates,
                 performance_bound: c.performance_bound,
                 envelope_lost: c.flags & command_flags::ENVELOPE_LOST != 0,
+                reference: None,
             },
         },
         disturbance_n: score.disturbance.force_n(t_s),

@@ -691,6 +691,7 @@ pub fn replay(run: &Path, overrides: Option<&Path>, json: bool) -> Result<(), Fa
             theta_rad: s.theta_rad,
             omega_rad_per_s: s.omega_rad_per_s,
         };
+        law.observe_applied(s.applied_force_n);
         let out = law.step(
             &measured,
             &Setpoint {
