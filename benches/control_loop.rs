@@ -1,14 +1,16 @@
 //! Benchmarks of the per-tick work and of a whole offline run.
 //!
 //! `cargo bench --bench control_loop`. Targets on the 2-core development VM: a
-//! baseline controller step under 1 µs, an adaptive step under 2 µs, a 10 s
-//! closed-loop run (10 000 ticks) under 10 ms.
+//! baseline controller step under 1 µs, an adaptive or a planned-tracking step under
+//! 2 µs, a re-plan (the planner's worst case: a short move, whose level is found by
+//! bisection) well inside a tick, a 10 s closed-loop run (10 000 ticks) under 10 ms.
 
 use crane_config::Config;
 use crane_control::Setpoint;
+use crane_control::planner::{PathLimits, SwingPlanner};
 use crane_plant::State;
 use crane_simulator::{SimulatedCrane, run_closed_loop};
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 
 fn bench(c: &mut Criterion) {
@@ -40,6 +42,7 @@ fn bench(c: &mut Criterion) {
         ("adaptive_step", "adaptive", false),
         ("adaptive_plus_step", "adaptive-plus", false),
     ] {
+        // (planned-tracking has its own benchmark below, from a state mid-move.)
         let mut layer = toml::Table::new();
         let mut control = toml::Table::new();
         control.insert("controller".into(), kind.into());
@@ -55,10 +58,63 @@ fn bench(c: &mut Criterion) {
         ctl.reset();
     }
 
+    // planned-tracking mid-move: the law as it is 0.8 s into a 0.4 m move (observer,
+    // reference from the planned steps, funnel), cloned for every step so each measured
+    // step is one from that state.
+    let mut mid_move = config.control.build("bench").expect("design");
+    let mut crane = SimulatedCrane::new(defaults, config.plant.initial, &config.sensors);
+    run_closed_loop(
+        &mut crane,
+        &mut mid_move,
+        setpoint,
+        800,
+        config.metrics.spec,
+        |_| {},
+    );
+    let measured = crane.sample().estimate;
+    c.bench_function("planned_tracking_step_mid_move", |b| {
+        b.iter_batched(
+            || mid_move.clone(),
+            |mut ctl| ctl.step(black_box(&measured), black_box(&setpoint)),
+            BatchSize::SmallInput,
+        )
+    });
+
+    // The planner: a plan from rest (closed form), a re-plan mid-move, and a short move
+    // (whose level is found by a 60-step bisection: the planner's longest path), and
+    // evaluating the path with a full step list.
+    let limits = PathLimits {
+        max_accel_m_per_s2: 9.8 * 1.65_f64.to_radians().tan(),
+        max_speed_m_per_s: 1.0,
+        ramp_s: 0.15,
+    };
+    let at_rest = SwingPlanner::new(limits, 0.0, 0.0);
+    let mut moving = at_rest.clone();
+    moving.plan(0.0, 0.4);
+    moving.fold(0.62);
+    for (name, start, t, target) in [
+        ("planner_plan_from_rest", &at_rest, 0.0, 0.4),
+        ("planner_replan_mid_move", &moving, 0.62, 0.1),
+        ("planner_plan_short_move_bisection", &at_rest, 0.0, 0.005),
+    ] {
+        c.bench_function(name, |b| {
+            b.iter_batched(
+                || start.clone(),
+                |mut p| {
+                    p.plan(black_box(t), black_box(target));
+                    p
+                },
+                BatchSize::SmallInput,
+            )
+        });
+    }
+    moving.plan(0.62, 0.1);
+    c.bench_function("planner_evaluate", |b| b.iter(|| moving.at(black_box(0.7))));
+
     // The whole offline run as `cranectl sim` does it: the default configuration
-    // (RK4 sub-steps from config/sim.toml), sensors, LQR, metrics.
+    // (planned-tracking, RK4 sub-steps from config/sim.toml), sensors, metrics.
     let mut ctl = config.control.build("bench").expect("design");
-    c.bench_function("closed_loop_10s_lqr_default_config", |b| {
+    c.bench_function("closed_loop_10s_default_config", |b| {
         b.iter(|| {
             let mut crane = SimulatedCrane::new(defaults, config.plant.initial, &config.sensors);
             ctl.reset();

@@ -1030,7 +1030,8 @@ impl Checker {
             );
         }
         let max_force_n = self.f(&format!("{P}.max_force_n"), p.max_force_n, MAX_FORCE);
-        if max_force_n > actuator_limit_n {
+        // Against a valid actuator limit only (a bad one is reported by itself).
+        if actuator_limit_n > 0.0 && max_force_n > actuator_limit_n {
             self.other(
                 &format!("{P}.max_force_n"),
                 format!("{max_force_n:?}"),

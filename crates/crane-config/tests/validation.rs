@@ -68,7 +68,7 @@ fn the_default_is_valid_and_is_the_papers_rig() {
     assert_eq!(c.plant.params.gravity_m_per_s2, 9.8);
     assert_eq!(c.plant.friction.coulomb_n, 1.0);
     assert_eq!(c.plant.friction.quadratic_n_s2_per_m2, -0.5);
-    assert_eq!(c.control.kind, ControllerKind::Lqr);
+    assert_eq!(c.control.kind, ControllerKind::PlannedTracking);
     assert_eq!(c.control.period_s, 0.001);
     assert!(c.control.build(&c.source_name).is_ok());
 }
@@ -305,6 +305,26 @@ fn whole_number_and_choice_fields_are_checked() {
             "[control.smc]\nalpha21 = 0.8",
             "control.smc.alpha21 = 0.8 is not allowed: |alpha21| < control.model.rope_length_m = 0.8",
         ),
+        (
+            "[control.planner]\nswing_margin_deg = 2.0",
+            "control.planner.swing_margin_deg = 2.0 is not allowed: 0 <= value < control.planner.max_swing_deg = 1.69",
+        ),
+        (
+            "[control.planner]\nmax_force_n = 40.0",
+            "control.planner.max_force_n = 40.0 is not allowed: 0 < value <= control.max_force_n = 30",
+        ),
+        (
+            "[control.planner]\nmax_swing_deg = 45.0",
+            "control.planner.max_swing_deg = 45.0 is not allowed: 0 < value <= 30 (finite)",
+        ),
+        (
+            "[control.tracking]\nfunnel_start_m = 0.01",
+            "control.tracking.funnel_start_m = 0.01 is not allowed: control.tracking.funnel_end_m = 0.015 <= value <= 10",
+        ),
+        (
+            "[control.tracking]\npoles_rad_per_s = [5.0, 5.0, -1.0, 5.0]",
+            "control.tracking.poles_rad_per_s",
+        ),
     ];
     for (text, expected) in cases {
         let msg = Config::from_toml_str(text, "t.toml")
@@ -447,4 +467,24 @@ fn faults_are_off_by_default_and_read_when_given() {
     let r = Config::default_sim().supervisor.reset;
     assert!((r.max_swing_rad - 0.5f64.to_radians()).abs() < 1e-15);
     assert_eq!(Config::default_sim().runtime.verdict_staleness_ticks, 3);
+}
+
+#[test]
+fn a_planner_force_limit_the_path_cannot_meet_is_refused_at_design() {
+    // 2 N cannot even hold (M + m_p) g tan(1.65 deg) plus the friction.
+    let c = Config::from_toml_str(
+        "[control]\ncontroller = \"planned-tracking\"\n[control.planner]\nmax_force_n = 2.0\n",
+        "t.toml",
+    )
+    .expect("every value is in range");
+    let msg = c.control.build("t.toml").unwrap_err().to_string();
+    assert!(
+        msg.starts_with("t.toml: control.planner: planner max_force_n = 2 is not allowed"),
+        "{msg}"
+    );
+    // 5 N can, with longer ramps than configured.
+    let c =
+        Config::from_toml_str("[control.planner]\nmax_force_n = 5.0\n", "t.toml").expect("valid");
+    let ramp = c.control.tracking.path_limits().expect("feasible").ramp_s;
+    assert!(ramp > 0.15, "ramp {ramp}");
 }

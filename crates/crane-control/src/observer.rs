@@ -344,7 +344,9 @@ mod tests {
         let plant = Plant::new(params, Friction::NONE, Disturbance::None, 0.001, 4);
         let mut s = State::REST;
         let mut e = obs.update(0.0, 0.0);
-        for k in 0..200 {
+        // (0.6 s: the swing observer's slow poles take a while to forget that the first
+        // ticks' acceleration was wrong, before the unmodelled force was found.)
+        for k in 0..600 {
             let u = 1.0;
             obs.set_applied_force(u);
             s = plant.advance(s, k as f64 * 0.001, u + 2.0);
