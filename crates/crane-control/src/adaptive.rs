@@ -605,6 +605,13 @@ impl Controller for Adaptive {
         out
     }
 
+    /// The clock of `kappa(t)` and `chi(t)` moves on; filters and estimates hold.
+    fn skip(&mut self, ticks: u64) {
+        let dt = ticks as f64 * self.period_s;
+        self.run.t_s += dt;
+        self.run.move_t_s += dt;
+    }
+
     fn period_s(&self) -> f64 {
         self.period_s
     }

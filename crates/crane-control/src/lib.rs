@@ -133,6 +133,12 @@ pub trait Controller {
     fn observe_applied(&mut self, force_n: f64) {
         let _ = force_n;
     }
+    /// `ticks` control periods passed without their samples reaching the law (the
+    /// controller process skipped them): keep the law's clock with the plant's. By
+    /// default nothing.
+    fn skip(&mut self, ticks: u64) {
+        let _ = ticks;
+    }
     /// The control period the law was built for.
     fn period_s(&self) -> f64;
     /// Short name of the law, as in the config (`"lqr"`, `"smc"`, ...).
@@ -181,6 +187,14 @@ impl Controller for AnyController {
             AnyController::Smc(c) => c.observe_applied(force_n),
             AnyController::Adaptive(c) => c.observe_applied(force_n),
             AnyController::Tracking(c) => c.observe_applied(force_n),
+        }
+    }
+    fn skip(&mut self, ticks: u64) {
+        match self {
+            AnyController::Lqr(c) => c.skip(ticks),
+            AnyController::Smc(c) => c.skip(ticks),
+            AnyController::Adaptive(c) => c.skip(ticks),
+            AnyController::Tracking(c) => c.skip(ticks),
         }
     }
     fn period_s(&self) -> f64 {

@@ -84,6 +84,12 @@ impl<C: Controller> Limited<C> {
         self.law.observe_applied(force_n);
     }
 
+    /// Tell the law that `ticks` periods passed without a step (see
+    /// [`Controller::skip`]).
+    pub fn skip(&mut self, ticks: u64) {
+        self.law.skip(ticks);
+    }
+
     /// Reset the law.
     pub fn reset(&mut self) {
         self.law.reset();

@@ -248,7 +248,6 @@ impl CraneObserver {
             return self.estimate();
         }
         let t = self.period_s;
-        let (l, g) = (self.rope_length_m, self.gravity_m_per_s2);
         let accel = self.model_accel(self.last_force_n);
         // Adapt the model from the residual before it is corrected again.
         let d = self.d_hat(self.swing[0]);
@@ -265,24 +264,41 @@ impl CraneObserver {
                 4.0 * self.prior.trolley_mass_kg,
             );
         // Predict over the tick with the force held, then correct with the readings.
-        let x = self.trolley;
-        let predicted = Vector3::new(
-            x[0] + x[1] * t + 0.5 * accel * t * t,
-            x[1] + accel * t,
-            x[2],
-        );
-        self.trolley = predicted + self.trolley_gain * (x_m - predicted[0]);
-        let (theta, omega) = (self.swing[0], self.swing[1]);
-        let alpha = -(accel * theta.cos() + g * theta.sin()) / l;
-        let predicted = Vector2::new(theta + omega * t + 0.5 * alpha * t * t, omega + alpha * t);
-        let innovation = theta_rad - predicted[0];
+        let (trolley, swing) = self.predicted(accel);
+        self.trolley = trolley + self.trolley_gain * (x_m - trolley[0]);
+        let innovation = theta_rad - swing[0];
         let gain = if innovation.abs() > self.gains.swing_fast_above_rad {
             self.swing_fast_gain
         } else {
             self.swing_gain
         };
-        self.swing = predicted + gain * innovation;
+        self.swing = swing + gain * innovation;
         self.estimate()
+    }
+
+    /// The state one tick on, with the trolley acceleration `accel` held.
+    fn predicted(&self, accel: f64) -> (Vector3<f64>, Vector2<f64>) {
+        let t = self.period_s;
+        let (l, g) = (self.rope_length_m, self.gravity_m_per_s2);
+        let x = self.trolley;
+        let trolley = Vector3::new(
+            x[0] + x[1] * t + 0.5 * accel * t * t,
+            x[1] + accel * t,
+            x[2],
+        );
+        let (theta, omega) = (self.swing[0], self.swing[1]);
+        let alpha = -(accel * theta.cos() + g * theta.sin()) / l;
+        let swing = Vector2::new(theta + omega * t + 0.5 * alpha * t * t, omega + alpha * t);
+        (trolley, swing)
+    }
+
+    /// A tick passed without a reading (the sample never reached the controller): move
+    /// the estimates on by the model alone, with the last applied force.
+    pub fn coast(&mut self) {
+        if self.started {
+            let accel = self.model_accel(self.last_force_n);
+            (self.trolley, self.swing) = self.predicted(accel);
+        }
     }
 
     /// The current estimates.

@@ -478,6 +478,16 @@ impl Controller for PlannedTracking {
         self.observer.set_applied_force(force_n);
     }
 
+    /// The clock (and with it the reference) moves on by `ticks`; the observer coasts on
+    /// its model through the first hundred of them (beyond that it would only drift: it
+    /// takes the next reading as it comes, its gains pull it in).
+    fn skip(&mut self, ticks: u64) {
+        for _ in 0..ticks.min(100) {
+            self.observer.coast();
+        }
+        self.tick += ticks;
+    }
+
     fn period_s(&self) -> f64 {
         self.period_s
     }

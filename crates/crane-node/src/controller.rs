@@ -99,7 +99,10 @@ pub fn run_controller(config: &Config, shutdown: &Shutdown) -> Result<ProcessRep
             continue; // poll mode: no new sample this period
         }
         if let Some(l) = last_seq {
-            lost += sample.seq - l - 1;
+            let skipped = sample.seq - l - 1;
+            lost += skipped;
+            // The law's clock follows the plant's: the ticks it did not see passed too.
+            law.skip(skipped);
         }
         last_seq = Some(sample.seq);
         if rt.controller_wake == WakeMode::Poll && ticker.is_none() && sample.deadline_ns > 0 {
