@@ -159,7 +159,7 @@ impl TrackingParams {
             - (big_m + m) * accel
             - self.friction.coulomb_n
             - self.friction.quadratic_n_s2_per_m2.abs() * v * v;
-        if !(room > 0.0) {
+        if room.is_nan() || room <= 0.0 {
             return Err(TrackingDesignError::OutOfRange {
                 field: "planner max_force_n",
                 value: p.max_force_n,

@@ -137,7 +137,7 @@ impl MetricsAccumulator {
         self.samples += 1;
         let finite = s.x_m.is_finite() && s.theta_rad.is_finite() && s.force_n.is_finite();
         let block = ((self.samples - 1) / self.block_len) as usize % LAST_SECOND_BLOCKS;
-        if (self.samples - 1) % self.block_len == 0 {
+        if (self.samples - 1).is_multiple_of(self.block_len) {
             self.blocks[block] = 0.0;
         }
         if !finite {

@@ -36,6 +36,15 @@ pub enum Command {
     ///
     /// Example: cranectl compare --plot figures --update-doc docs/results.md
     Compare(CompareArgs),
+    /// The physical limit of a move: the shortest time in which the crane can carry the
+    /// payload from rest to rest at the target with the swing and force limits.
+    ///
+    /// Solved numerically on the configured plant (nonlinear, with its rail friction),
+    /// beside the bound 2 sqrt(D / (g tan theta_max)) of the payload's acceleration and
+    /// the duration of planned-tracking's path (docs/control-law.md).
+    ///
+    /// Example: cranectl limit --target 0.4 --max-swing-deg 1.69
+    Limit(LimitArgs),
     /// Start the simulated rig as separate processes over iceoryx2 and make one move.
     ///
     /// Starts crane-sim and crane-controller as child processes on a fresh service
@@ -227,6 +236,24 @@ pub struct CompareArgs {
     /// tables and links to the figures; needs --plot.
     #[arg(long, value_name = "FILE", requires = "plot")]
     pub update_doc: Option<PathBuf>,
+}
+
+#[derive(Debug, Args)]
+pub struct LimitArgs {
+    /// Configuration file (default: the built-in config/sim.toml): the plant, its
+    /// initial position and the force limit control.max_force_n.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// Target trolley position in metres (default: control.target_m); the move starts
+    /// at plant.initial.x_m.
+    #[arg(long, value_name = "METRES", allow_negative_numbers = true)]
+    pub target: Option<f64>,
+    /// The swing bound in degrees (default: control.planner.max_swing_deg).
+    #[arg(long, value_name = "DEGREES")]
+    pub max_swing_deg: Option<f64>,
+    /// Print the result as one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// How `run` and `bench` start the simulated rig.

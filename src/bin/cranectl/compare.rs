@@ -10,7 +10,7 @@
 use crate::Failure;
 use crate::cli::CompareArgs;
 use crate::moves::{self, control_layer};
-use crate::report::RunSummary;
+use crate::report::{RunSummary, Scored};
 use crane_config::{Config, ControllerKind};
 use crane_plant::Disturbance;
 use crane_plot::{Corner, Figure, Panel, PlotError, Rgb, Series, exponential_bound};
@@ -115,10 +115,12 @@ const PAPER_PROPOSED: PaperLaw = PaperLaw {
 /// The paper's law a controller kind stands for: the two baselines by name, every
 /// other kind is (a variant of) the paper's proposed controller.
 fn paper_law(kind: ControllerKind) -> &'static PaperLaw {
-    match kind.name() {
-        "lqr" => &PAPER_LQR,
-        "smc" => &PAPER_SMC,
-        _ => &PAPER_PROPOSED,
+    match kind {
+        ControllerKind::Lqr => &PAPER_LQR,
+        ControllerKind::Smc => &PAPER_SMC,
+        ControllerKind::Adaptive
+        | ControllerKind::AdaptivePlus
+        | ControllerKind::PlannedTracking => &PAPER_PROPOSED,
     }
 }
 
@@ -169,13 +171,15 @@ impl PaperFigures {
     }
 }
 
-/// `x`, `theta` and `u` over time, for the plots.
+/// `x`, `theta` and `u` over time, for the plots, and the reference of a planning law.
 #[derive(Debug, Default)]
 struct Trace {
     t_s: Vec<f64>,
     x_m: Vec<f64>,
     theta_rad: Vec<f64>,
     force_n: Vec<f64>,
+    /// `(t, x_r, theta_r)` where the law has a reference.
+    reference: Vec<(f64, f64, f64)>,
 }
 
 impl Trace {
@@ -355,17 +359,21 @@ fn run_experiment(
                 trace.x_m.push(rec.truth.x_m);
                 trace.theta_rad.push(rec.truth.theta_rad);
                 trace.force_n.push(rec.command.force_n);
+                if let Some(r) = rec.command.diagnostics.reference {
+                    trace.reference.push((rec.t_s, r.x_m, r.theta_rad));
+                }
             }
         })?;
         runs.push(Run {
             name: format!("{}{}", kind.name(), if ff { "-ff" } else { "" }),
             law: paper_law(kind),
-            summary: RunSummary {
-                controller: run_config.control.kind.name(),
-                friction_feedforward: run_config.control.friction_feedforward,
-                target_m: run_config.control.target_m,
+            summary: RunSummary::new(
+                &run_config,
+                run_config.plant.initial.x_m,
+                run_config.control.target_m,
                 metrics,
-            },
+                Scored::TrueState,
+            ),
             trace,
         });
     }
@@ -428,6 +436,9 @@ fn columns(experiment: Experiment) -> Vec<Column> {
     } else {
         ""
     };
+    cols.push(col("settled (s)", sim, false));
+    cols.push(col("T_opt (s)", sim, false));
+    cols.push(col("T_s / T_opt", sim, false));
     cols.push(col("peak |u| (N)", sim, false));
     cols
 }
@@ -460,6 +471,19 @@ fn cells(run: &Run, experiment: Experiment) -> Vec<String> {
             out.push(p);
         }
     }
+    let s = &run.summary;
+    out.push(
+        m.settled_time_s
+            .map_or_else(|| "never".to_string(), |t| format!("{t:.3}")),
+    );
+    out.push(
+        s.time_optimal_s
+            .map_or_else(|| "-".to_string(), |t| format!("{t:.3}")),
+    );
+    out.push(
+        s.time_optimal_ratio
+            .map_or_else(|| "-".to_string(), |r| format!("{r:.3}")),
+    );
     out.push(format!("{:.2}", m.peak_force_n));
     out
 }
@@ -507,8 +531,11 @@ fn footer(r: &ExperimentRuns) -> Vec<String> {
     let mut lines = vec![
         format!(
             "transport time: |x - x_d| <= {:.1} mm from then on (never: not at the end); \
-             residual swing: max |theta| after it; \"-ff\": friction feed-forward on.",
-            c.metrics.spec.position_tolerance_m * 1e3
+             residual swing: max |theta| after it; settled: besides, |theta| <= {} deg from \
+             then on; T_opt: the minimum time of the move with the largest swing the run \
+             used (`cranectl limit`, docs/control-law.md); \"-ff\": friction feed-forward on.",
+            c.metrics.spec.position_tolerance_m * 1e3,
+            c.metrics.spec.settle_swing_rad.to_degrees()
         ),
         format!(
             "simulated plant: M = {} kg, m_p = {} kg, l = {} m, g = {} m/s^2; rail friction \
@@ -751,26 +778,42 @@ fn plot_experiment(dir: &Path, r: &ExperimentRuns) -> Result<Vec<PathBuf>, PlotE
 }
 
 /// Fig. 2-4 and 8-10: x, theta and u of one run, stacked.
+/// A planning law's reference is drawn dashed beside the measured trajectory.
 fn run_figure(title: &str, run: &Run, c: Rgb) -> Figure {
     let tr = &run.trace;
     let t_end = tr.t_s.last().copied().unwrap_or(0.0);
     let target = run.summary.target_m;
+    let mut x = Panel::new("x (m)")
+        .legend_at(Corner::LowerRight)
+        .series(Series::line("x", tr.series(|i| tr.x_m[i]), c))
+        .series(Series::dashed(
+            "x_d",
+            vec![(0.0, target), (t_end, target)],
+            Rgb::GREY,
+        ));
+    let mut theta = Panel::new("θ (deg)").series(Series::line(
+        "θ",
+        tr.series(|i| tr.theta_rad[i].to_degrees()),
+        c,
+    ));
+    if !tr.reference.is_empty() {
+        x = x.series(Series::dashed(
+            "x_r (reference)",
+            tr.reference.iter().map(|&(t, x, _)| (t, x)).collect(),
+            Rgb::BLACK,
+        ));
+        theta = theta.legend_at(Corner::LowerRight).series(Series::dashed(
+            "θ_r (reference)",
+            tr.reference
+                .iter()
+                .map(|&(t, _, th)| (t, th.to_degrees()))
+                .collect(),
+            Rgb::BLACK,
+        ));
+    }
     Figure::new(title, "t (s)")
-        .panel(
-            Panel::new("x (m)")
-                .legend_at(Corner::LowerRight)
-                .series(Series::line("x", tr.series(|i| tr.x_m[i]), c))
-                .series(Series::dashed(
-                    "x_d",
-                    vec![(0.0, target), (t_end, target)],
-                    Rgb::GREY,
-                )),
-        )
-        .panel(Panel::new("θ (deg)").series(Series::line(
-            "θ",
-            tr.series(|i| tr.theta_rad[i].to_degrees()),
-            c,
-        )))
+        .panel(x)
+        .panel(theta)
         .panel(Panel::new("u (N)").series(Series::line("u", tr.series(|i| tr.force_n[i]), c)))
 }
 

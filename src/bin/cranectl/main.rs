@@ -9,6 +9,7 @@ mod compare;
 mod doctor;
 mod gts;
 mod install;
+mod limit;
 mod moves;
 mod operate;
 mod report;
@@ -84,6 +85,10 @@ fn run(cli: Cli) -> Result<(), Failure> {
         Command::Compare(args) => {
             let config = load(args.run.config.as_deref())?;
             compare::run(&config, &args)
+        }
+        Command::Limit(args) => {
+            let config = load(args.config.as_deref())?;
+            limit::run(&config, &args)
         }
         Command::Doctor(args) => doctor::run(&args),
         Command::Install(args) => install::install(&args),

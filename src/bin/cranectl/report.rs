@@ -1,8 +1,49 @@
 //! Printing metrics: the table for people, JSON for scripts.
 
+use crate::limit::{self, LimitPlant};
 use crane_config::Config;
-use crane_metrics::Metrics;
+use crane_metrics::{Metrics, MetricsSpec};
 use serde::Serialize;
+
+/// What a move was scored on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Scored {
+    /// The simulator's true state.
+    TrueState,
+    /// The sensors' readings (the board: there is no truth). The settled swing threshold
+    /// is then at least one angle-encoder count, the smallest swing the reading shows.
+    MeasuredState,
+}
+
+impl Scored {
+    fn name(self) -> &'static str {
+        match self {
+            Scored::TrueState => "true state",
+            Scored::MeasuredState => "measured state",
+        }
+    }
+
+    /// The thresholds a move scored on this is judged by.
+    pub fn spec(self, config: &Config) -> MetricsSpec {
+        let spec = config.metrics.spec;
+        match self {
+            Scored::TrueState => spec,
+            Scored::MeasuredState => MetricsSpec {
+                settle_swing_rad: spec
+                    .settle_swing_rad
+                    .max(1.0 / config.sensors.angle_counts_per_rad),
+                ..spec
+            },
+        }
+    }
+
+    fn plant(self) -> LimitPlant {
+        match self {
+            Scored::TrueState => LimitPlant::Simulated,
+            Scored::MeasuredState => LimitPlant::Model,
+        }
+    }
+}
 
 /// One scored move.
 #[derive(Debug, Serialize)]
@@ -10,8 +51,46 @@ pub struct RunSummary {
     pub controller: &'static str,
     pub friction_feedforward: bool,
     pub target_m: f64,
+    /// "true state" or "measured state".
+    pub scored_on: &'static str,
+    /// The settled time's swing threshold used.
+    pub settle_swing_rad: f64,
     #[serde(flatten)]
     pub metrics: Metrics,
+    /// The minimum time of this move with the largest swing it used (`cranectl limit`).
+    pub time_optimal_s: Option<f64>,
+    /// `settled_time_s / time_optimal_s`.
+    pub time_optimal_ratio: Option<f64>,
+}
+
+impl RunSummary {
+    /// The summary of a move from `start_m` to `target_m` with `config`'s controller,
+    /// its time-optimal figure computed on the plant `scored` implies.
+    pub fn new(
+        config: &Config,
+        start_m: f64,
+        target_m: f64,
+        metrics: Metrics,
+        scored: Scored,
+    ) -> Self {
+        let (time_optimal_s, time_optimal_ratio) = limit::score(
+            config,
+            scored.plant(),
+            target_m - start_m,
+            metrics.max_swing_rad,
+            metrics.settled_time_s,
+        );
+        RunSummary {
+            controller: config.control.kind.name(),
+            friction_feedforward: config.control.friction_feedforward,
+            target_m,
+            scored_on: scored.name(),
+            settle_swing_rad: scored.spec(config).settle_swing_rad,
+            metrics,
+            time_optimal_s,
+            time_optimal_ratio,
+        }
+    }
 }
 
 /// The summary as one JSON object; field names are stable, SI units in the names.
@@ -31,10 +110,23 @@ pub fn table(s: &RunSummary, config: &Config) -> String {
     let m = &s.metrics;
     let deg = 180.0 / std::f64::consts::PI;
     let tol_mm = config.metrics.spec.position_tolerance_m * 1e3;
+    let settle_deg = s.settle_swing_rad * deg;
     let rows = [
         (
             format!("transport time (|x - x_d| <= {tol_mm} mm after)"),
             opt(m.transport_time_s, 1.0, 2, "s"),
+        ),
+        (
+            format!("settled time (and |theta| <= {settle_deg:.3} deg after)"),
+            opt(m.settled_time_s, 1.0, 3, "s"),
+        ),
+        (
+            "time-optimal move at that max swing".into(),
+            match (m.settled_time_s, s.time_optimal_s, s.time_optimal_ratio) {
+                (_, Some(t), Some(r)) => format!("{t:.3} s (settled = {r:.3} x)"),
+                (_, Some(t), None) => format!("{t:.3} s"),
+                _ => "-".into(),
+            },
         ),
         (
             "max swing".into(),
@@ -43,6 +135,10 @@ pub fn table(s: &RunSummary, config: &Config) -> String {
         (
             "residual swing (after transport)".into(),
             opt(m.residual_swing_rad, deg, 2, "deg"),
+        ),
+        (
+            "swing in the last second".into(),
+            format!("{:.3} deg", m.swing_last_second_rad * deg),
         ),
         (
             "final position error".into(),
@@ -55,11 +151,12 @@ pub fn table(s: &RunSummary, config: &Config) -> String {
         ),
     ];
     let mut out = format!(
-        "controller {} (friction feed-forward {}), target {:.3} m, {:.1} s simulated\n",
+        "controller {} (friction feed-forward {}), target {:.3} m, {:.1} s scored on the {}\n",
         s.controller,
         if s.friction_feedforward { "on" } else { "off" },
         s.target_m,
-        m.duration_s
+        m.duration_s,
+        s.scored_on
     );
     out.push_str(&format!(
         "plant: M = {} kg, m_p = {} kg, l = {} m, f1 = {} N; config {}\n\n",

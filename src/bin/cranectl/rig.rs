@@ -21,7 +21,7 @@
 use crate::Failure;
 use crate::cli::{ModeArg, RigArgs};
 use crate::moves;
-use crate::report::{self, RunSummary};
+use crate::report::{self, RunSummary, Scored};
 use crate::safety::{self, request};
 use crate::trajectory::Trajectory;
 use crane_config::Config;
@@ -330,7 +330,13 @@ pub fn execute(config: &Config, args: &RigArgs, mode: ModeArg) -> Result<RigOutc
     }
 
     // Watch until the move is over.
-    let mut score = Score::new(&config, ticks);
+    // On the board there is no truth: the sensors' readings are scored.
+    let scored = if config.runtime.io_process == "crane-gts400" {
+        Scored::MeasuredState
+    } else {
+        Scored::TrueState
+    };
+    let mut score = Score::new(&config, ticks, scored);
     let mut stop_sent = false;
     let mut last_progress = Instant::now();
     let mut sensors = Vec::with_capacity(crane_ipc::channels::TICK_BUFFER);
@@ -400,6 +406,7 @@ pub fn execute(config: &Config, args: &RigArgs, mode: ModeArg) -> Result<RigOutc
             )
         });
     }
+    let start_m = score.start_m().unwrap_or(config.plant.initial.x_m);
     let metrics = score.metrics();
     let written = trajectory.finish()?;
     if let Some((path, rows)) = written
@@ -410,12 +417,7 @@ pub fn execute(config: &Config, args: &RigArgs, mode: ModeArg) -> Result<RigOutc
     Ok(RigOutcome {
         mode: sim_mode,
         prefix,
-        summary: RunSummary {
-            controller: config.control.kind.name(),
-            friction_feedforward: config.control.friction_feedforward,
-            target_m,
-            metrics,
-        },
+        summary: RunSummary::new(&config, start_m, target_m, metrics, scored),
         monitor: counts,
         processes,
         logger,
@@ -748,19 +750,22 @@ pub(crate) struct Score {
     pending: Option<SensorSample>,
     last_seq: Option<u64>,
     scored: u64,
+    /// Where the first scored sample found the trolley.
+    start_m: Option<f64>,
     final_seen: bool,
     pub(crate) counts: MonitorCounts,
     last_verdict: Option<crane_ipc::SupervisorSample>,
 }
 
 impl Score {
-    pub(crate) fn new(config: &Config, ticks: u64) -> Self {
+    pub(crate) fn new(config: &Config, ticks: u64, scored: Scored) -> Self {
         Score {
             accumulator: MetricsAccumulator::new(
-                config.metrics.spec,
+                scored.spec(config),
                 config.control.target_m,
                 config.control.period_s,
             ),
+            start_m: None,
             disturbance: config.plant.disturbance,
             period_s: config.control.period_s,
             ticks,
@@ -808,6 +813,7 @@ impl Score {
                 self.counts.safe_state_ticks += 1;
             }
             let rec = record(&prev, command, s.applied_force_n, prev.seq - start, self);
+            self.start_m.get_or_insert(rec.truth.x_m);
             self.accumulator.push(&rec.metric_sample());
             trajectory.write(&rec);
             self.scored += 1;
@@ -834,6 +840,11 @@ impl Score {
     /// Nothing more will come.
     fn finished(&self) -> bool {
         self.final_seen
+    }
+
+    /// Where the move started: the trolley at the first scored sample.
+    pub(crate) fn start_m(&self) -> Option<f64> {
+        self.start_m
     }
 
     pub(crate) fn metrics(self) -> Metrics {

@@ -2,7 +2,7 @@
 //! file (docs/run-file.md).
 
 use crate::Failure;
-use crate::report::{self, RunSummary};
+use crate::report::{self, RunSummary, Scored};
 use crate::rig::Score;
 use crate::safety::reason_text;
 use crate::trajectory::Trajectory;
@@ -379,7 +379,12 @@ fn channel_name(file: &RunFile, id: u16) -> String {
 
 fn build_report(r: &Run) -> Result<Report, Failure> {
     let period_ns = (r.config.control.period_s * 1e9).round() as u64;
-    let mut score = Score::new(&r.config, r.sensors.len() as u64);
+    // A simulated run's samples carry the true state; a board's do not.
+    let scored = match r.sensors.first() {
+        Some(s) if s.flags & crane_ipc::sensor_flags::TRUTH_VALID == 0 => Scored::MeasuredState,
+        _ => Scored::TrueState,
+    };
+    let mut score = Score::new(&r.config, r.sensors.len() as u64, scored);
     for c in &r.commands {
         score.command(*c);
     }
@@ -442,11 +447,9 @@ fn build_report(r: &Run) -> Result<Report, Failure> {
         git_revision: r.file.header.git_revision.clone(),
         closed: r.file.is_closed(),
         problem: r.file.problem.as_ref().map(ToString::to_string),
-        summary: RunSummary {
-            controller: r.config.control.kind.name(),
-            friction_feedforward: r.config.control.friction_feedforward,
-            target_m,
-            metrics: score.metrics(),
+        summary: {
+            let start_m = score.start_m().unwrap_or(r.config.plant.initial.x_m);
+            RunSummary::new(&r.config, start_m, target_m, score.metrics(), scored)
         },
         records: r
             .file
@@ -680,7 +683,14 @@ pub fn replay(run: &Path, overrides: Option<&Path>, json: bool) -> Result<(), Fa
     let mut first: Option<Divergence> = None;
     let mut differing = 0u64;
     let mut cut_at = None;
+    let mut last_seq: Option<u64> = None;
     for c in &r.commands {
+        // Ticks the controller skipped (it answered the newest sample) pass for the law
+        // as they did in the run.
+        if let Some(l) = last_seq {
+            law.skip(c.seq.saturating_sub(l + 1));
+        }
+        last_seq = Some(c.seq);
         let Some(s) = sensors.find(|s| s.seq >= c.seq).filter(|s| s.seq == c.seq) else {
             cut_at = Some(c.seq);
             break;

@@ -3,7 +3,7 @@
 use crate::Failure;
 use crate::cli::SimArgs;
 use crate::moves;
-use crate::report::{self, RunSummary};
+use crate::report::{self, RunSummary, Scored};
 use crate::trajectory::Trajectory;
 use crane_config::Config;
 
@@ -19,12 +19,13 @@ pub fn run(config: &Config, args: &SimArgs) -> Result<(), Failure> {
     let metrics = moves::simulate(&config, ticks, |rec| trajectory.write(rec))?;
     let written = trajectory.finish()?;
 
-    let summary = RunSummary {
-        controller: config.control.kind.name(),
-        friction_feedforward: config.control.friction_feedforward,
-        target_m: config.control.target_m,
+    let summary = RunSummary::new(
+        &config,
+        config.plant.initial.x_m,
+        config.control.target_m,
         metrics,
-    };
+        Scored::TrueState,
+    );
     if args.json {
         println!("{}", report::json(&summary));
     } else {
