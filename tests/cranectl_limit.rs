@@ -14,7 +14,11 @@ fn cranectl(args: &[&str]) -> Output {
 
 fn json(args: &[&str]) -> Value {
     let out = cranectl(args);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     serde_json::from_slice(&out.stdout).expect("one JSON object on stdout")
 }
 
@@ -41,8 +45,13 @@ fn limit_reproduces_the_time_optimal_table() {
             ]);
             let t = f(&r, "time_optimal_s");
             let bound = f(&r, "swing_bound_s");
-            println!("{target} m, {swing} deg: T_opt {t:.4} s (reference {expected}), bound {bound:.4} s");
-            assert!((t / expected - 1.0).abs() < 0.01, "{target} m {swing} deg: {t} vs {expected}");
+            println!(
+                "{target} m, {swing} deg: T_opt {t:.4} s (reference {expected}), bound {bound:.4} s"
+            );
+            assert!(
+                (t / expected - 1.0).abs() < 0.01,
+                "{target} m {swing} deg: {t} vs {expected}"
+            );
             let g_tan = 9.8 * swing.to_radians().tan();
             assert!((bound - 2.0 * (target / g_tan).sqrt()).abs() < 1e-9);
             assert!(t > bound);
@@ -58,7 +67,10 @@ fn limit_refuses_a_swing_out_of_range_naming_the_flag() {
     let out = cranectl(&["limit", "--max-swing-deg", "75"]);
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("--max-swing-deg 75 is not allowed: 0 < degrees < 60"), "{err}");
+    assert!(
+        err.contains("--max-swing-deg 75 is not allowed: 0 < degrees < 60"),
+        "{err}"
+    );
 }
 
 /// Every controller's scored move carries the settled time and the ratio to the
@@ -79,13 +91,25 @@ fn sim_and_compare_report_settled_time_and_the_ratio_to_the_limit() {
     assert!(runs.len() >= 7, "{report}");
     for run in runs {
         // Present for every run: a number, or null for a move that never settles.
-        for key in ["settled_time_s", "time_optimal_s", "time_optimal_ratio", "swing_last_second_rad"] {
+        for key in [
+            "settled_time_s",
+            "time_optimal_s",
+            "time_optimal_ratio",
+            "swing_last_second_rad",
+        ] {
             assert!(run.get(key).is_some(), "{key} missing in {run}");
         }
         if run["controller"] == "planned-tracking" {
-            assert_eq!(run["settled_time_s"], sim["settled_time_s"], "compare is sim");
+            assert_eq!(
+                run["settled_time_s"], sim["settled_time_s"],
+                "compare is sim"
+            );
         } else if let Some(other) = run["settled_time_s"].as_f64() {
-            assert!(other > settled, "{} settles at {other} s", run["controller"]);
+            assert!(
+                other > settled,
+                "{} settles at {other} s",
+                run["controller"]
+            );
         }
     }
 }
