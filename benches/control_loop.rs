@@ -40,7 +40,6 @@ fn bench(c: &mut Criterion) {
         ("lqr_step", "lqr", true),
         ("smc_step", "smc", true),
         ("adaptive_step", "adaptive", false),
-        ("adaptive_plus_step", "adaptive-plus", false),
     ] {
         // (planned-tracking has its own benchmark below, from a state mid-move.)
         let mut layer = toml::Table::new();

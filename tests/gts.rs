@@ -48,7 +48,7 @@ fn a_move_through_the_board_driver_reaches_the_target() {
         config.to_str().unwrap(),
         "--arm",
         "--controller",
-        "adaptive-plus",
+        "planned-tracking",
         "--duration",
         "6",
         "--prefix",

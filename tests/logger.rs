@@ -35,7 +35,7 @@ fn lockstep_run(name: &str, seconds: &str) -> (Value, PathBuf, PathBuf) {
         "--mode",
         "lockstep",
         "--controller",
-        "adaptive-plus",
+        "planned-tracking",
         "--prefix",
         &p,
         "--duration",
@@ -91,7 +91,7 @@ fn a_lockstep_minute_is_logged_whole_and_replays_bit_for_bit() {
 
     let replay = ok(&cranectl(&["replay", file.to_str().unwrap()]));
     assert!(
-        replay.contains("replayed 60000 commands with adaptive-plus: identical"),
+        replay.contains("replayed 60000 commands with planned-tracking: identical"),
         "{replay}"
     );
     // Another controller over the same samples diverges, and says where.

@@ -19,6 +19,10 @@ fn metrics_of(json: &Value) -> Value {
         "transport_time_s",
         "max_swing_rad",
         "residual_swing_rad",
+        "settled_time_s",
+        "swing_last_second_rad",
+        "time_optimal_s",
+        "time_optimal_ratio",
         "final_position_error_m",
         "peak_force_n",
         "control_effort_n2_s",
@@ -37,7 +41,7 @@ fn metrics_of(json: &Value) -> Value {
 #[test]
 fn lockstep_over_the_processes_equals_the_offline_simulation_bit_for_bit() {
     let _one = one_rig_at_a_time();
-    for controller in ["lqr", "adaptive-plus"] {
+    for controller in ["lqr", "planned-tracking"] {
         let p = prefix(&format!("lockstep-{controller}"));
         let offline_csv = tmp(&format!("offline-{controller}.csv"));
         let rig_csv = tmp(&format!("rig-{controller}.csv"));
@@ -102,7 +106,13 @@ fn lockstep_over_the_processes_equals_the_offline_simulation_bit_for_bit() {
 fn a_real_time_run_reaches_the_target_like_the_offline_run() {
     let _one = one_rig_at_a_time();
     let p = prefix("realtime");
-    let args = ["--controller", "adaptive-plus", "--duration", "8", "--json"];
+    let args = [
+        "--controller",
+        "planned-tracking",
+        "--duration",
+        "8",
+        "--json",
+    ];
     let offline: Value =
         serde_json::from_str(&ok(&cranectl(&[&["sim"][..], &args[..]].concat()))).unwrap();
     let rig: Value = serde_json::from_str(&ok(&cranectl(
@@ -158,6 +168,16 @@ fn a_real_time_run_reaches_the_target_like_the_offline_run() {
     assert!(
         (s_rig - s_off).abs() <= 0.5,
         "{s_rig} vs {s_off}: {context}"
+    );
+    // The move settles (3 mm, 0.03 deg) as offline, to 10 % (issue 14).
+    let settled_off = offline["settled_time_s"].as_f64().expect("offline settles");
+    let settled_rig = rig["settled_time_s"]
+        .as_f64()
+        .unwrap_or_else(|| panic!("the real-time run never settled: {context}\n{rig}"));
+    eprintln!("settled: real time {settled_rig} s, offline {settled_off} s ({context})");
+    assert!(
+        (settled_rig / settled_off - 1.0).abs() <= 0.1,
+        "{settled_rig} vs {settled_off}: {context}"
     );
 }
 

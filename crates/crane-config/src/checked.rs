@@ -1,15 +1,15 @@
 //! Validation of the raw file into checked types.
 
 use crate::raw::{
-    RawAdaptive, RawAdaptivePlus, RawConfig, RawCrane, RawDisturbance, RawFaults, RawFriction,
-    RawPlanner, RawRealtime, RawRuntime, RawSupervisor, RawTracking,
+    RawAdaptive, RawConfig, RawCrane, RawDisturbance, RawFaults, RawFriction, RawPlanner,
+    RawRealtime, RawRuntime, RawSupervisor, RawTracking,
 };
 use crate::{ConfigError, FieldError};
 use crane_control::{
-    Adaptive, AdaptiveFunnels, AdaptiveGains, AdaptiveOptions, AdaptiveParams, AdaptiveStart,
-    AnyController, FilterStart, ForceLimit, FrictionFeedForward, FunnelSpec, Limited, Lqr, LqrGain,
-    MatchedAdaptation, PathSpec, PlannedTracking, PlannerSpec, ReplanSpec, Smc, SmcGains,
-    TrackingParams, observer::ObserverGains,
+    Adaptive, AdaptiveFunnels, AdaptiveGains, AdaptiveParams, AdaptiveStart, AnyController,
+    FilterStart, ForceLimit, FrictionFeedForward, FunnelSpec, Limited, Lqr, LqrGain,
+    PlannedTracking, PlannerSpec, ReplanSpec, Smc, SmcGains, TrackingParams,
+    observer::ObserverGains,
 };
 use crane_metrics::{MetricsSpec, PerformanceEnvelope};
 use crane_plant::transform::RopeGeometry;
@@ -252,19 +252,16 @@ pub enum ControllerKind {
     Smc,
     /// The paper's adaptive law (Section III), typos corrected.
     Adaptive,
-    /// The adaptive law with the improvements of `docs/control-law.md`.
-    AdaptivePlus,
     /// A swing-limited, near time-optimal path tracked in a funnel (the default).
     PlannedTracking,
 }
 
 impl ControllerKind {
     /// Every kind, in the order the CLI lists them.
-    pub const ALL: [ControllerKind; 5] = [
+    pub const ALL: [ControllerKind; 4] = [
         ControllerKind::Lqr,
         ControllerKind::Smc,
         ControllerKind::Adaptive,
-        ControllerKind::AdaptivePlus,
         ControllerKind::PlannedTracking,
     ];
 
@@ -274,7 +271,6 @@ impl ControllerKind {
             ControllerKind::Lqr => "lqr",
             ControllerKind::Smc => "smc",
             ControllerKind::Adaptive => "adaptive",
-            ControllerKind::AdaptivePlus => "adaptive-plus",
             ControllerKind::PlannedTracking => "planned-tracking",
         }
     }
@@ -319,8 +315,6 @@ pub struct ControlConfig {
     pub smc: SmcGains,
     /// The paper's adaptive law.
     pub adaptive: AdaptiveParams,
-    /// `adaptive-plus`.
-    pub adaptive_plus: AdaptiveParams,
     /// `planned-tracking` (its priors are `model` and `identified_friction`).
     pub tracking: TrackingParams,
 }
@@ -349,10 +343,6 @@ impl ControlConfig {
             ControllerKind::Adaptive => AnyController::Adaptive(
                 Adaptive::new(self.adaptive, self.period_s)
                     .map_err(|e| design("control.adaptive", e.to_string()))?,
-            ),
-            ControllerKind::AdaptivePlus => AnyController::Adaptive(
-                Adaptive::new(self.adaptive_plus, self.period_s)
-                    .map_err(|e| design("control.adaptive_plus", e.to_string()))?,
             ),
             ControllerKind::PlannedTracking => AnyController::Tracking(
                 PlannedTracking::new(self.tracking, self.period_s)
@@ -832,10 +822,6 @@ const KAPPA: Range = open_closed(0.0, 1.0e3);
 const FUNNEL: Range = open_closed(0.0, 1.0e3);
 const FRACTION: Range = open_closed(0.0, 1.0);
 const ESTIMATE: Range = closed(-1.0e6, 1.0e6);
-const FIT: Range = closed(0.0, 0.99);
-const PATH_SWING_DEG: Range = open(0.0, 45.0);
-const PATH_RAMP: Range = open_closed(0.0, 10.0);
-const PRIOR: Range = closed(-1.0e4, 1.0e4);
 
 impl Checker {
     fn array<const N: usize>(&mut self, field: &str, v: [f64; N], range: Range) -> [f64; N] {
@@ -911,93 +897,6 @@ impl Checker {
                 p_hat: self.f(&format!("{AT}.p_hat0"), a.p_hat0, ESTIMATE),
                 filters,
             },
-            options: AdaptiveOptions::PAPER,
-            name: "adaptive",
-        }
-    }
-
-    fn adaptive_plus(&mut self, a: &RawAdaptivePlus, rope: RopeGeometry) -> AdaptiveParams {
-        const AT: &str = "control.adaptive_plus";
-        let kappa_inf = self.f(&format!("{AT}.kappa_inf"), a.kappa_inf, KAPPA);
-        let prior = self.array(&format!("{AT}.prior"), a.prior, PRIOR);
-        let mass_min_kg = self.f(
-            &format!("{AT}.mass_min_kg"),
-            a.mass_min_kg,
-            open_closed(0.0, 1.0e4),
-        );
-        if prior[0] < mass_min_kg || prior[1] < 0.0 || prior[2] < 0.0 || prior[3] > 0.0 {
-            self.other(
-                &format!("{AT}.prior"),
-                format!("{prior:?}"),
-                "(M >= mass_min_kg, m_p >= 0, f1 >= 0, f2 <= 0)",
-            );
-        }
-        AdaptiveParams {
-            rope,
-            gains: AdaptiveGains {
-                k: self.array(&format!("{AT}.k"), a.k, POSITIVE_GAIN),
-                filter_eps_s: self.array(&format!("{AT}.filter_eps_s"), a.filter_eps_s, FILTER_EPS),
-                ..AdaptiveGains::PAPER
-            },
-            // kappa0 is fitted at each move start; the configured value is its floor.
-            funnels: self.funnels(
-                AT,
-                [kappa_inf, kappa_inf, a.kappa_rate_per_s],
-                a.s1,
-                a.s2,
-                a.x4_fraction,
-            ),
-            start: AdaptiveStart {
-                theta_hat: 0.0,
-                d_hat: 0.0,
-                p_hat: 0.0,
-                filters: FilterStart::Steady,
-            },
-            options: AdaptiveOptions {
-                chi_floor: 0.0,
-                fit_kappa0: self.f(&format!("{AT}.fit_kappa0"), a.fit_kappa0, FIT),
-                restart_on_exit: a.restart_on_exit,
-                p_hat_bounds: None,
-                path: Some(PathSpec {
-                    max_swing_rad: self
-                        .f(
-                            &format!("{AT}.path_max_swing_deg"),
-                            a.path_max_swing_deg,
-                            PATH_SWING_DEG,
-                        )
-                        .to_radians(),
-                    ramp_s: self.f(&format!("{AT}.path_ramp_s"), a.path_ramp_s, PATH_RAMP),
-                }),
-                coupling_rad_per_s: Some(self.array(
-                    &format!("{AT}.coupling_rad_per_s"),
-                    a.coupling_rad_per_s,
-                    POSITIVE_GAIN,
-                )),
-                matched: Some(MatchedAdaptation {
-                    prior,
-                    gains: self.array(
-                        &format!("{AT}.adaptation_gains"),
-                        a.adaptation_gains,
-                        LEAKAGE,
-                    ),
-                    leakage_per_s: self.f(&format!("{AT}.leakage_per_s"), a.leakage_per_s, LEAKAGE),
-                    coulomb_velocity_m_per_s: self.f(
-                        &format!("{AT}.coulomb_velocity_m_per_s"),
-                        a.coulomb_velocity_m_per_s,
-                        COULOMB_VELOCITY,
-                    ),
-                    mass_min_kg,
-                }),
-                payload_observer_rad_per_s: {
-                    let w = self.f(
-                        &format!("{AT}.payload_observer_rad_per_s"),
-                        a.payload_observer_rad_per_s,
-                        closed(0.0, 300.0),
-                    );
-                    (w > 0.0).then_some(w)
-                },
-            },
-            name: "adaptive-plus",
         }
     }
 }
@@ -1289,7 +1188,6 @@ pub(crate) fn validate(raw: &RawConfig, source_name: &str) -> Result<Config, Con
     // The adaptive laws know the rope length and gravity, nothing else of the crane.
     let rope = RopeGeometry::from(&model);
     let adaptive = c.adaptive(&k.adaptive, rope);
-    let adaptive_plus = c.adaptive_plus(&k.adaptive_plus, rope);
     let max_force_n = c.f("control.max_force_n", k.max_force_n, MAX_FORCE);
     let identified_friction = c.friction("control.identified_friction", &k.identified_friction);
     let tracking = c.tracking(
@@ -1310,7 +1208,6 @@ pub(crate) fn validate(raw: &RawConfig, source_name: &str) -> Result<Config, Con
         lqr: c.lqr(&k.lqr),
         smc,
         adaptive,
-        adaptive_plus,
         tracking,
     };
     let rm = &raw.metrics;

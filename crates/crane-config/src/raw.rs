@@ -165,7 +165,6 @@ pub struct RawControl {
     pub lqr: RawLqr,
     pub smc: RawSmc,
     pub adaptive: RawAdaptive,
-    pub adaptive_plus: RawAdaptivePlus,
     pub planner: RawPlanner,
     pub tracking: RawTracking,
 }
@@ -225,31 +224,6 @@ pub struct RawAdaptive {
     pub d_hat0: f64,
     pub p_hat0: f64,
     pub filter_start: String,
-}
-
-/// `[control.adaptive_plus]`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-#[allow(missing_docs)]
-pub struct RawAdaptivePlus {
-    pub k: [f64; 4],
-    pub filter_eps_s: [f64; 3],
-    pub kappa_inf: f64,
-    pub kappa_rate_per_s: f64,
-    pub s1: [f64; 2],
-    pub s2: [f64; 2],
-    pub x4_fraction: f64,
-    pub fit_kappa0: f64,
-    pub restart_on_exit: bool,
-    pub coupling_rad_per_s: [f64; 3],
-    pub path_max_swing_deg: f64,
-    pub path_ramp_s: f64,
-    pub prior: [f64; 5],
-    pub adaptation_gains: [f64; 5],
-    pub leakage_per_s: f64,
-    pub coulomb_velocity_m_per_s: f64,
-    pub mass_min_kg: f64,
-    pub payload_observer_rad_per_s: f64,
 }
 
 /// `[control.lqr]`: either `q_diag` and `r`, or `gain`.

@@ -223,7 +223,7 @@ fn whole_number_and_choice_fields_are_checked() {
         ),
         (
             "[control]\ncontroller = \"pid\"",
-            "control.controller = \"pid\" is not allowed: one of lqr, smc, adaptive, adaptive-plus",
+            "control.controller = \"pid\" is not allowed: one of lqr, smc, adaptive, planned-tracking",
         ),
         (
             "[control.lqr]\nq_diag = [1.0, 1.0, 1.0, 1.0]\nr = 1.0\ngain = [1.0, 1.0, 1.0, 1.0]",

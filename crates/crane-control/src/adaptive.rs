@@ -5,12 +5,13 @@
 //! ([`RopeGeometry`]: `l` and `g`); it never sees `M`, `m_p` or the friction, which enter
 //! only through the adapted estimates. `docs/control-law.md` derives every line.
 //!
-//! One implementation serves both named variants: [`AdaptiveOptions::PAPER`] switches
-//! every improvement off (the `adaptive` controller), [`AdaptiveOptions::PLUS`] is the
-//! `adaptive-plus` controller. Each option says what it changes and why.
+//! It regulates to the fixed target as the paper does. ([`ErrorDynamics`] also takes the
+//! errors about a moving payload reference, for analysis. The variant that tracked a
+//! planned path, `adaptive-plus`, is retired: `planned-tracking` does what it was for,
+//! better on every plant; `docs/control-law.md` has the comparison.)
 
 use crate::funnel::Funnel;
-use crate::reference::{PathPoint, PayloadPath};
+use crate::planner::PathPoint;
 use crate::{Controller, Diagnostics, Output, Setpoint};
 use crane_plant::State;
 use crane_plant::transform::{self, RopeGeometry};
@@ -88,121 +89,6 @@ pub struct AdaptiveStart {
     pub filters: FilterStart,
 }
 
-/// The improvements of `adaptive-plus` over the paper's design. All off is the paper.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct AdaptiveOptions {
-    /// Lower bound of `chi(t)`. The paper's `chi -> 0` turns the robust terms and `u-bar`
-    /// into sign functions of `z4` (chattering at 1 kHz); a floor keeps a boundary layer
-    /// of this width. 0 is the paper.
-    pub chi_floor: f64,
-    /// Set `kappa0` at the start of each move so that the initial `eta1` and `x3` sit at
-    /// this fraction of their funnels (0 is off: `kappa0` from the configuration). The
-    /// paper needs `x0 > |x1(0) - x_d|` and gives no way to meet it for an arbitrary move.
-    pub fit_kappa0: f64,
-    /// When the state leaves a funnel (a kick, a set-point the funnel cannot hold),
-    /// restart the performance function from the current state, as at a move start,
-    /// instead of reporting a lost envelope until the state comes back by itself.
-    pub restart_on_exit: bool,
-    /// `(p_min, p_max)`: keep `p-hat` in this interval by projection, and let its leakage
-    /// pull it toward `p-hat(0)` rather than 0 (sigma-modification toward a prior). The
-    /// paper's leakage drives `p-hat` to 0 when `z4 alpha_u` is small, which removes the
-    /// control authority. `None` is the paper.
-    pub p_hat_bounds: Option<[f64; 2]>,
-    /// Track a smooth rest-to-rest path of the payload ([`PayloadPath`]) instead of
-    /// regulating to the target at once: the funnels then bound the tracking error,
-    /// which stays small, instead of the whole move. `None` is the paper.
-    pub path: Option<PathSpec>,
-    /// Coupling frequencies `omega_1..3` (rad/s) of the z-subsystem. The paper cancels
-    /// the cross term `gamma_i z_i z_{i+1}` of step `i` with `-gamma_i z_i` in step
-    /// `i + 1`, which leaves a skew coupling of frequency `gamma_i` between `z_i` and
-    /// `z_{i+1}`; the `gamma_i` scale with `1/kappa` and the funnel widths and reach
-    /// hundreds of rad/s for narrow funnels, beyond what a 1 kHz loop with filtered
-    /// velocities can hold. With Lyapunov weights `w_{i+1} / w_i = gamma_i² / omega_i²`
-    /// the cancelling term becomes `-(omega_i² / gamma_i) z_i` and the coupling frequency
-    /// is `omega_i`, a design choice. `None` is the paper.
-    pub coupling_rad_per_s: Option<[f64; 3]>,
-    /// Replace step 4 (eq. 36-38) by adaptation of the physical parameters, which
-    /// enter the last line of eq. (14) matched with the input (see
-    /// [`MatchedAdaptation`]). `None` is the paper.
-    pub matched: Option<MatchedAdaptation>,
-    /// Take `eta2` (to first order the payload velocity) from an observer of the payload
-    /// instead of the differentiated encoders, with this bandwidth (rad/s). The
-    /// kinematics are known exactly from `l` and `g`: `eta1-dot = eta2`,
-    /// `eta2-dot = k_eta x3`, and `x3 = -g tan theta` is measured directly, so the
-    /// observer integrates the measured angle instead of differentiating it; it is
-    /// corrected by `x + mu(theta)`, a position. With the angle encoder's quantisation
-    /// the differentiated `eta2` carries ±0.06 m/s of noise, which the chain of filters
-    /// (23) and `1/lambda_3` amplify into force bursts of several newtons. `None` is the
-    /// paper.
-    pub payload_observer_rad_per_s: Option<f64>,
-}
-
-/// Step 4 of `adaptive-plus`: certainty-equivalence adaptation of the parameters that
-/// enter eq. (14) together with the input.
-///
-/// Multiplying the last line of eq. (14) out, every unknown term carries the same
-/// factor `varsigma`:
-/// `x4-dot = varsigma [u + m_p l theta-dot² sin theta - (M + m_p) x3 + F_r + d] + psi`.
-/// The force that makes `x4-dot = v` is therefore linear in the constants
-/// `W = (M, m_p, f1, f2, d)` (`d` a slowly varying force on the trolley: a slope, a
-/// cable drag, friction at rest that the `tanh` term misses) with known regressors:
-///
-/// ```text
-/// u* = W' Y(v),  c = l cos theta / g
-/// Y  = [ x3 + c (v - psi),
-///        x3 - l theta-dot² sin theta + c sin² theta (v - psi),
-///        tanh(x-dot / v_c),
-///        -|x-dot| x-dot,
-///        -1 ]
-/// ```
-///
-/// The law applies `u = W-hat' Y(v)` with
-/// `v = (alpha_{3,f}-dot - k4 z4 - cross z3) / lambda_3`, so `z4-dot = -k4 z4 - cross z3 +
-/// lambda_3 varsigma Y' (W-hat - W)`, and adapts `W-hat-dot = -Gamma lambda_3 z4 Y -
-/// sigma (W-hat - W-hat(0))`, projected onto `M-hat >= mass_min`, `m_p-hat >= 0`,
-/// `f1-hat >= 0`, `f2-hat <= 0`. Unlike `theta-hat`, `D-hat` and `p-hat` of the paper,
-/// whose drive is scaled by `lambda_3 ≈ 1/34` and barely moves, these estimates are
-/// physical quantities with well-scaled regressors. `W-hat(0)` is a prior from the
-/// configuration, not read from the plant. The Coulomb regressor uses the controller's
-/// own smoothing velocity `v_c`; the plant's `v` stays unknown.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct MatchedAdaptation {
-    /// `W-hat(0) = (M, m_p, f1, f2, d)` prior.
-    pub prior: [f64; 5],
-    /// Adaptation gains `Gamma` per parameter.
-    pub gains: [f64; 5],
-    /// Leakage `sigma` toward the prior, 1/s.
-    pub leakage_per_s: f64,
-    /// Smoothing velocity `v_c` of the Coulomb regressor.
-    pub coulomb_velocity_m_per_s: f64,
-    /// Lower bound of `M-hat`, kg (keeps the input gain estimate positive).
-    pub mass_min_kg: f64,
-}
-
-/// The planned payload path of `adaptive-plus`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PathSpec {
-    /// Peak payload acceleration, as the quasi-static swing angle it needs:
-    /// `A = g tan(max_swing_rad)`.
-    pub max_swing_rad: f64,
-    /// Raised-cosine ramp time of the acceleration.
-    pub ramp_s: f64,
-}
-
-impl AdaptiveOptions {
-    /// Everything off: the paper's design with the printed typos corrected.
-    pub const PAPER: AdaptiveOptions = AdaptiveOptions {
-        chi_floor: 0.0,
-        fit_kappa0: 0.0,
-        restart_on_exit: false,
-        p_hat_bounds: None,
-        path: None,
-        coupling_rad_per_s: None,
-        matched: None,
-        payload_observer_rad_per_s: None,
-    };
-}
-
 /// Everything the adaptive law is built from.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AdaptiveParams {
@@ -214,10 +100,6 @@ pub struct AdaptiveParams {
     pub funnels: AdaptiveFunnels,
     /// Initial estimates and filters.
     pub start: AdaptiveStart,
-    /// Improvements (all off for the paper's design).
-    pub options: AdaptiveOptions,
-    /// Short name reported by [`Controller::name`].
-    pub name: &'static str,
 }
 
 /// Why a parameter set was refused.
@@ -271,27 +153,10 @@ impl ErrorDynamics {
         kappa: f64,
         kappa_dot: f64,
     ) -> Option<ErrorDynamics> {
-        ErrorDynamics::at_with_eta2(rope, funnels, state, reference, kappa, kappa_dot, None)
-    }
-
-    /// [`ErrorDynamics::at`] with `eta2` taken from `eta2` when given (an observer's
-    /// estimate) instead of from the state's velocities.
-    pub fn at_with_eta2(
-        rope: &RopeGeometry,
-        funnels: &[Funnel; 3],
-        state: &State,
-        reference: &PathPoint,
-        kappa: f64,
-        kappa_dot: f64,
-        eta2: Option<f64>,
-    ) -> Option<ErrorDynamics> {
         if !transform::in_domain(state.theta_rad) {
             return None;
         }
-        let mut z = transform::transform(rope, state, reference.p);
-        if let Some(eta2) = eta2 {
-            z.eta2 = eta2;
-        }
+        let z = transform::transform(rope, state, reference.p);
         let (y1, y3) = (z.eta1 / kappa, (z.x3 - reference.a) / kappa);
         let e1 = funnels[0].inverse(y1)?;
         let e3 = funnels[1].inverse(y3)?;
@@ -347,13 +212,7 @@ struct Run {
     theta_hat: f64,
     d_hat: f64,
     p_hat: f64,
-    /// Matched-parameter estimates `(M, m_p, f1, f2, d)` (`adaptive-plus`).
-    w_hat: [f64; 5],
     started: bool,
-    /// The payload path of the current move (`adaptive-plus`).
-    path: Option<PayloadPath>,
-    /// Payload observer state `(x + mu(theta), eta2)` (`adaptive-plus`).
-    observer: Option<[f64; 2]>,
 }
 
 impl Adaptive {
@@ -434,22 +293,6 @@ impl Adaptive {
                 return Err(bad(name, v, "finite"));
             }
         }
-        let o = &params.options;
-        if !(o.chi_floor.is_finite() && o.chi_floor >= 0.0) {
-            return Err(bad("chi_floor", o.chi_floor, "finite and >= 0"));
-        }
-        if !(o.fit_kappa0.is_finite() && (0.0..1.0).contains(&o.fit_kappa0)) {
-            return Err(bad("fit_kappa0", o.fit_kappa0, "0 <= value < 1"));
-        }
-        if let Some([lo, hi]) = o.p_hat_bounds
-            && !(lo.is_finite() && hi.is_finite() && lo > 0.0 && lo <= s.p_hat && s.p_hat <= hi)
-        {
-            return Err(bad(
-                "p_hat_bounds",
-                lo,
-                "0 < p_min <= p_hat(0) <= p_max, finite",
-            ));
-        }
         let x4_max = f.x4_fraction * params.rope.x4_bound();
         let decay = |eps: f64| (-period_s / eps).exp();
         Ok(Adaptive {
@@ -485,49 +328,19 @@ impl Adaptive {
         )
     }
 
-    /// The reference at the current time: the planned payload path, or the target.
+    /// The reference: the paper regulates to the fixed target.
     fn reference(&self) -> PathPoint {
-        match &self.run.path {
-            Some(path) => path.at(self.run.t_s),
-            None => PathPoint {
-                p: self.run.target_m,
-                ..PathPoint::default()
-            },
+        PathPoint {
+            p: self.run.target_m,
+            ..PathPoint::default()
         }
     }
 
-    /// Start the performance function (and the filters, and the payload path) afresh
-    /// at the current state.
-    fn restart_funnel(&mut self, state: &State) {
+    /// Start the performance function and the filters afresh (a new move).
+    fn restart_funnel(&mut self) {
         self.run.t_s = 0.0;
         self.run.fresh = true;
-        self.run.observer = None;
-        let rope = self.params.rope;
-        self.run.path = match self.params.options.path {
-            Some(spec) if transform::in_domain(state.theta_rad) => {
-                let payload = state.x_m + transform::mu(rope.rope_length_m, state.theta_rad);
-                let accel = rope.gravity_m_per_s2 * spec.max_swing_rad.tan();
-                Some(PayloadPath::new(
-                    payload,
-                    self.run.target_m,
-                    accel,
-                    spec.ramp_s,
-                ))
-            }
-            _ => None,
-        };
-        let f = &self.params.funnels;
-        let fit = self.params.options.fit_kappa0;
-        let reference = self.reference();
-        self.run.kappa0 = if fit > 0.0 && transform::in_domain(state.theta_rad) {
-            let mut z = transform::transform(&rope, state, reference.p);
-            z.x3 -= reference.a;
-            // The smallest kappa0 that puts eta1 and x3 at `fit` of their funnels.
-            let side = |y: f64, s: [f64; 2]| if y < 0.0 { -y / s[0] } else { y / s[1] };
-            (side(z.eta1, f.s1).max(side(z.x3, f.s2)) / fit).max(f.kappa_inf)
-        } else {
-            f.kappa0
-        };
+        self.run.kappa0 = self.params.funnels.kappa0;
     }
 
     fn lost(&self, diagnostics: Diagnostics) -> Output {
@@ -553,10 +366,7 @@ impl Run {
             theta_hat: p.start.theta_hat,
             d_hat: p.start.d_hat,
             p_hat: p.start.p_hat,
-            w_hat: p.options.matched.map_or([0.0; 5], |m| m.prior),
             started: false,
-            path: None,
-            observer: None,
         }
     }
 }
@@ -584,16 +394,10 @@ impl Controller for Adaptive {
             self.run.started = true;
             self.run.target_m = setpoint.target_m;
             self.run.move_t_s = 0.0;
-            self.restart_funnel(measured);
+            self.restart_funnel();
         }
-        let out = self.law(measured);
-        let out = match out {
+        let out = match self.law(measured) {
             Some(o) => o,
-            None if self.params.options.restart_on_exit => {
-                self.restart_funnel(measured);
-                self.law(measured)
-                    .unwrap_or_else(|| self.lost(Diagnostics::default()))
-            }
             None => self.lost(Diagnostics {
                 performance_bound: self.kappa().0,
                 estimates: [self.run.theta_hat, self.run.d_hat, self.run.p_hat, 0.0, 0.0],
@@ -617,7 +421,7 @@ impl Controller for Adaptive {
     }
 
     fn name(&self) -> &'static str {
-        self.params.name
+        "adaptive"
     }
 }
 
@@ -642,24 +446,6 @@ impl Adaptive {
         self.run.fresh = false;
     }
 
-    /// One period of the payload observer (when configured): returns its `eta2`.
-    fn observe_payload(&mut self, m: &State) -> Option<f64> {
-        let w = self.params.options.payload_observer_rad_per_s?;
-        if !m.is_finite() || !transform::in_domain(m.theta_rad) {
-            self.run.observer = None;
-            return None;
-        }
-        let rope = self.params.rope;
-        let z = transform::transform(&rope, m, 0.0);
-        let position = m.x_m + transform::mu(rope.rope_length_m, m.theta_rad);
-        let [p, v] = *self.run.observer.get_or_insert([position, z.eta2]);
-        let err = position - p;
-        let dt = self.period_s;
-        let accel = transform::k_eta(&rope, z.x3, z.x4) * z.x3;
-        self.run.observer = Some([p + dt * (v + 2.0 * w * err), v + dt * (accel + w * w * err)]);
-        Some(v)
-    }
-
     /// The law at the current time, updating filters and estimates; `None` (and no
     /// update) when the state is outside the funnels or a value is not finite.
     fn law(&mut self, m: &State) -> Option<Output> {
@@ -667,16 +453,7 @@ impl Adaptive {
         let rope = self.params.rope;
         let (kappa, kappa_dot) = self.kappa();
         let reference = self.reference();
-        let eta2 = self.observe_payload(m);
-        let ed = ErrorDynamics::at_with_eta2(
-            &rope,
-            &self.funnels,
-            m,
-            &reference,
-            kappa,
-            kappa_dot,
-            eta2,
-        )?;
+        let ed = ErrorDynamics::at(&rope, &self.funnels, m, &reference, kappa, kappa_dot)?;
         let [ref2, ref3] = ed.reference_terms;
         let [e1, e2, e3, e4] = ed.e;
         let [gamma1, gamma2, gamma3, _] = ed.gamma;
@@ -691,18 +468,12 @@ impl Adaptive {
         let (a1f, a1f_dot) = self.filter_output(0, target1, eps1);
         // Step 2, eq. (31).
         let z2 = e2 - a1f;
-        // Cross terms: the paper's gamma_i, or the weighted omega_i² / gamma_i.
-        let coupling = self.params.options.coupling_rad_per_s;
-        let cross = |i: usize, gamma: f64| match coupling {
-            Some(w) => w[i] * w[i] / gamma,
-            None => gamma,
-        };
-        let alpha2 = -k2 * z2 - cross(0, gamma1) * z1 + a1f_dot - ref2;
+        let alpha2 = -k2 * z2 - gamma1 * z1 + a1f_dot - ref2;
         let target2 = alpha2 / gamma2;
         let (a2f, a2f_dot) = self.filter_output(1, target2, eps2);
         // Step 3.
         let z3 = e3 - a2f;
-        let alpha3 = -k3 * z3 - cross(1, gamma2) * z2 + lambda2 * e3 + a2f_dot - ref3;
+        let alpha3 = -k3 * z3 - gamma2 * z2 + lambda2 * e3 + a2f_dot - ref3;
         let target3 = alpha3 / gamma3;
         let (a3f, a3f_dot) = self.filter_output(2, target3, eps3);
         // Step 4, eq. (35)-(37).
@@ -719,59 +490,17 @@ impl Adaptive {
         ];
         let ftf: f64 = f.iter().map(|v| v * v).sum();
         let psi = -2.0 * grav * w2 * tan / (cos * cos);
-        let chi = (-g.chi_rate_per_s * self.run.move_t_s)
-            .exp()
-            .max(self.params.options.chi_floor);
+        let chi = (-g.chi_rate_per_s * self.run.move_t_s).exp();
         let l3sq = lambda3 * lambda3;
         let robust_theta = z4 * l3sq * ftf / (z4 * z4 * l3sq * ftf + chi * chi).sqrt();
         let robust_d = z4 * l3sq / (z4 * z4 * l3sq + chi * chi).sqrt();
         let alpha_u = k4 * z4
-            + cross(2, gamma3) * z3
+            + gamma3 * z3
             + self.run.theta_hat * robust_theta
             + lambda3 * psi
             + self.run.d_hat * robust_d
             - a3f_dot;
         let dt = self.period_s;
-        if let Some(ma) = self.params.options.matched {
-            // Step 4 by matched adaptation (see MatchedAdaptation).
-            let v = (a3f_dot - k4 * z4 - cross(2, gamma3) * z3) / lambda3;
-            let c = rope.rope_length_m * cos / grav;
-            let vm = v - psi;
-            let x3_abs = -grav * tan;
-            let y = [
-                x3_abs + c * vm,
-                x3_abs - rope.rope_length_m * w2 * sin + c * sin * sin * vm,
-                (m.v_m_per_s / ma.coulomb_velocity_m_per_s).tanh(),
-                -m.v_m_per_s.abs() * m.v_m_per_s,
-                -1.0,
-            ];
-            let w = self.run.w_hat;
-            let force: f64 = w.iter().zip(y.iter()).map(|(a, b)| a * b).sum();
-            if !force.is_finite() {
-                return None;
-            }
-            self.advance_filters([target1, target2, target3], [a1f, a2f, a3f]);
-            let mut next = [0.0; 5];
-            for i in 0..5 {
-                next[i] = w[i]
-                    + dt * (-ma.gains[i] * lambda3 * z4 * y[i]
-                        - ma.leakage_per_s * (w[i] - ma.prior[i]));
-            }
-            next[0] = next[0].max(ma.mass_min_kg);
-            next[1] = next[1].max(0.0);
-            next[2] = next[2].max(0.0);
-            next[3] = next[3].min(0.0);
-            self.run.w_hat = next;
-            return Some(Output {
-                force_n: force,
-                diagnostics: Diagnostics {
-                    errors: [z1, z2, z3, z4],
-                    estimates: next,
-                    performance_bound: kappa,
-                    ..Diagnostics::default()
-                },
-            });
-        }
         let p_hat = self.run.p_hat;
         let pa = z4 * p_hat * alpha_u;
         let u_bar = -z4 * p_hat * p_hat * alpha_u * alpha_u / (pa * pa + chi * chi).sqrt();
@@ -784,13 +513,7 @@ impl Adaptive {
         // Adaptive laws (38).
         self.run.d_hat = leaky(self.run.d_hat, g.kd, z4 * robust_d, dt);
         self.run.theta_hat = leaky(self.run.theta_hat, g.ktheta, z4 * robust_theta, dt);
-        self.run.p_hat = match self.params.options.p_hat_bounds {
-            None => leaky(p_hat, g.kp, z4 * alpha_u, dt),
-            Some([lo, hi]) => {
-                let prior = self.params.start.p_hat;
-                (prior + leaky(p_hat - prior, g.kp, z4 * alpha_u, dt)).clamp(lo, hi)
-            }
-        };
+        self.run.p_hat = leaky(p_hat, g.kp, z4 * alpha_u, dt);
         Some(Output {
             force_n: force,
             diagnostics: Diagnostics {

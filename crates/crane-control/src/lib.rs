@@ -38,13 +38,12 @@ mod limit;
 mod lqr;
 pub mod observer;
 pub mod planner;
-pub mod reference;
 mod smc;
 pub mod tracking;
 
 pub use adaptive::{
-    Adaptive, AdaptiveDesignError, AdaptiveFunnels, AdaptiveGains, AdaptiveOptions, AdaptiveParams,
-    AdaptiveStart, ErrorDynamics, FilterStart, MatchedAdaptation, PathSpec,
+    Adaptive, AdaptiveDesignError, AdaptiveFunnels, AdaptiveGains, AdaptiveParams, AdaptiveStart,
+    ErrorDynamics, FilterStart,
 };
 pub use friction::FrictionFeedForward;
 pub use limit::{Command, ForceLimit, Limited};
@@ -91,10 +90,9 @@ pub struct Diagnostics {
     /// transformed errors `z1..z4` for the adaptive law, the payload tracking errors
     /// `(position m, velocity m/s, acceleration m/s², jerk m/s³)` for `planned-tracking`.
     pub errors: [f64; 4],
-    /// Adaptive estimates: `(theta-hat, D-hat, p-hat, 0, 0)` for the paper's law; the
-    /// matched-parameter estimates `(M-hat, m_p-hat, f1-hat, f2-hat, d-hat)` for
-    /// `adaptive-plus`; `(M-hat kg, m_p kg, f1-hat N, unexplained force N, funnel gain)`
-    /// for `planned-tracking`.
+    /// Adaptive estimates: `(theta-hat, D-hat, p-hat, 0, 0)` for the paper's law;
+    /// `(M-hat kg, m_p kg, f1-hat N, unexplained force N, funnel gain)` for
+    /// `planned-tracking`.
     pub estimates: [f64; 5],
     /// The performance function `kappa(t)` (adaptive law), the funnel `rho(t)` in metres
     /// (`planned-tracking`).
@@ -157,7 +155,7 @@ pub enum AnyController {
     Lqr(Lqr),
     /// Sliding-mode control, eq. (45).
     Smc(Smc),
-    /// The adaptive controller of the paper's Section III (either variant).
+    /// The adaptive controller of the paper's Section III.
     Adaptive(Adaptive),
     /// The planned, swing-limited path tracked in a funnel.
     Tracking(PlannedTracking),

@@ -2,10 +2,10 @@
 //! of its domain.
 
 use crane_control::funnel::Funnel;
-use crane_control::reference::PathPoint;
+use crane_control::planner::PathPoint;
 use crane_control::{
-    Adaptive, AdaptiveFunnels, AdaptiveGains, AdaptiveOptions, AdaptiveParams, AdaptiveStart,
-    Controller, ErrorDynamics, FilterStart, Setpoint,
+    Adaptive, AdaptiveFunnels, AdaptiveGains, AdaptiveParams, AdaptiveStart, Controller,
+    ErrorDynamics, FilterStart, Setpoint,
 };
 use crane_plant::transform::{Eq14Terms, RopeGeometry};
 use crane_plant::{CraneParams, Disturbance, Friction, Plant, State};
@@ -130,8 +130,6 @@ fn params() -> AdaptiveParams {
             p_hat: 0.2,
             filters: FilterStart::Steady,
         },
-        options: AdaptiveOptions::PAPER,
-        name: "adaptive",
     }
 }
 

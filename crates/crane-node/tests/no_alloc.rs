@@ -64,7 +64,7 @@ impl IoDevice for CountingDevice {
 
 fn config(prefix: &str) -> Config {
     let layer: toml::Table = format!(
-        "[runtime]\nservice_prefix = \"{prefix}\"\n[control]\ncontroller = \"adaptive-plus\""
+        "[runtime]\nservice_prefix = \"{prefix}\"\n[control]\ncontroller = \"planned-tracking\""
     )
     .parse()
     .unwrap();

@@ -1,28 +1,14 @@
-//! Closed-loop behaviour of the adaptive controllers on the default simulated rig
+//! Closed-loop behaviour of the paper's adaptive controller on the default simulated rig
 //! (quantised sensors, estimated velocities, friction f1 = 1 N, parameters unknown to
 //! the controller).
 
 use crane_config::{Config, ControllerKind};
 use crane_control::Setpoint;
-use crane_metrics::{MetricSample, Metrics, PerformanceEnvelope};
+use crane_metrics::Metrics;
 use crane_simulator::{SimulatedCrane, run_closed_loop};
-
-/// The eq. (15) envelope `adaptive-plus` is claimed to keep on every plant below: the
-/// paper's rate `alpha = 0.4`, with `x0 = 0.5 m`, `beta_x = 3 mm`, `theta0 = 5 deg`,
-/// `beta_theta = 0.3 deg` (the paper's `theta0 = 2 deg`, `beta = 0.05` are not kept).
-const CLAIMED: PerformanceEnvelope = PerformanceEnvelope {
-    alpha_per_s: 0.4,
-    x0_m: 0.5,
-    beta_x_m: 0.003,
-    theta0_rad: 5.0 * std::f64::consts::PI / 180.0,
-    beta_theta_rad: 0.3 * std::f64::consts::PI / 180.0,
-};
 
 struct Run {
     metrics: Metrics,
-    /// Samples outside the claimed eq. (15) envelope, and outside the paper's.
-    outside_claimed: u64,
-    outside_paper: u64,
     lost_ticks: u64,
     max_abs_x4: f64,
     finite: bool,
@@ -36,7 +22,6 @@ fn run(kind: ControllerKind, edit: impl Fn(&mut Config), target: f64, seconds: f
     let mut ctl = cfg.control.build("test").expect("design");
     let g = cfg.plant.params.gravity_m_per_s2;
     let (mut lost_ticks, mut max_abs_x4, mut finite) = (0, 0.0_f64, true);
-    let (mut outside_claimed, mut outside_paper) = (0, 0);
     let metrics = run_closed_loop(
         &mut crane,
         &mut ctl,
@@ -45,14 +30,6 @@ fn run(kind: ControllerKind, edit: impl Fn(&mut Config), target: f64, seconds: f
         cfg.metrics.spec,
         |r| {
             lost_ticks += u64::from(r.command.diagnostics.envelope_lost);
-            let sample = MetricSample {
-                t_s: r.t_s,
-                x_m: r.truth.x_m,
-                theta_rad: r.truth.theta_rad,
-                force_n: r.command.force_n,
-            };
-            outside_claimed += u64::from(!CLAIMED.contains(&sample, target));
-            outside_paper += u64::from(!PerformanceEnvelope::PAPER.contains(&sample, target));
             finite &= r.command.force_n.is_finite();
             let c = r.truth.theta_rad.cos();
             max_abs_x4 = max_abs_x4.max((g * r.truth.omega_rad_per_s / (c * c)).abs());
@@ -60,8 +37,6 @@ fn run(kind: ControllerKind, edit: impl Fn(&mut Config), target: f64, seconds: f
     );
     Run {
         metrics,
-        outside_claimed,
-        outside_paper,
         lost_ticks,
         max_abs_x4,
         finite,
@@ -131,57 +106,13 @@ fn paper_variant_arrives_on_every_plant() {
 }
 
 #[test]
-fn plus_variant_arrives_on_every_plant_and_faster_than_the_paper_variant() {
-    let nominal = run(ControllerKind::AdaptivePlus, |_| {}, 0.4, 12.0)
-        .metrics
-        .transport_time_s
-        .expect("nominal arrives");
-    for (label, edit) in plants() {
-        let paper = run(ControllerKind::Adaptive, &edit, 0.4, 12.0).metrics;
-        let plus = run(ControllerKind::AdaptivePlus, &edit, 0.4, 12.0);
-        assert_arrives(ControllerKind::AdaptivePlus, label, &plus);
-        let (tp, tq) = (
-            paper.transport_time_s.expect("paper arrives"),
-            plus.metrics.transport_time_s.expect("plus arrives"),
-        );
-        assert!(tq < tp, "{label}: plus {tq} s, paper {tp} s");
-        // The robustness bar: within 20 % of the nominal transport time across
-        // the +-30 % mass plants.
-        if label.starts_with('M') || label.starts_with("m_p") {
-            assert!(
-                (tq - nominal).abs() <= 0.2 * nominal,
-                "{label}: {tq} s against {nominal} s nominal"
-            );
-        }
-        // Eq. (15) with the claimed envelope, over the whole run.
-        assert_eq!(
-            plus.outside_claimed, 0,
-            "{label}: left the claimed eq. (15) envelope"
-        );
-        // And, honestly, not the paper's own envelope.
-        assert!(
-            plus.outside_paper > 0,
-            "{label}: unexpectedly inside the paper's eq. (15)"
-        );
-        // No force bursts: well below the force limit.
-        assert!(
-            plus.metrics.peak_force_n < 15.0,
-            "{label}: {:?}",
-            plus.metrics
-        );
-    }
-}
-
-#[test]
-fn plus_variant_survives_the_experiment_2_kick_and_the_paper_variant_does_not() {
+fn the_experiment_2_kick_takes_the_paper_law_out_of_its_funnels() {
     let kick = |c: &mut Config| {
         c.plant.disturbance = crane_plant::Disturbance::PayloadKick {
             time_s: 4.0,
             delta_omega_rad_per_s: 0.3,
         }
     };
-    let plus = run(ControllerKind::AdaptivePlus, kick, 0.4, 12.0);
-    assert_arrives(ControllerKind::AdaptivePlus, "kick at 4 s", &plus);
     let paper = run(ControllerKind::Adaptive, kick, 0.4, 12.0);
     eprintln!(
         "adaptive on kick: {:?}, lost {}",

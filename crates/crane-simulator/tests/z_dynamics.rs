@@ -15,7 +15,7 @@
 
 use crane_config::{Config, ControllerKind};
 use crane_control::funnel::Funnel;
-use crane_control::reference::PathPoint;
+use crane_control::planner::PathPoint;
 use crane_control::{ErrorDynamics, Setpoint};
 use crane_plant::State;
 use crane_plant::transform::{Eq14Terms, RopeGeometry};

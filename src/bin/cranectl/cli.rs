@@ -54,7 +54,7 @@ pub enum Command {
     /// commands). --mode lockstep runs the same processes as fast as they answer,
     /// deterministically: the same run as `cranectl sim`, sample for sample.
     ///
-    /// Example: cranectl run --controller adaptive-plus --target 0.4
+    /// Example: cranectl run --controller lqr --target 0.4
     Run(RigArgs),
     /// Run the simulated rig in real time and print the timing distributions.
     ///
@@ -153,8 +153,6 @@ pub enum ControllerArg {
     Smc,
     /// The paper's adaptive controller (Section III, typos corrected).
     Adaptive,
-    /// The adaptive controller with the improvements of docs/control-law.md.
-    AdaptivePlus,
     /// The default: a swing-limited, near time-optimal path tracked in a funnel, with
     /// on-line estimates of mass and friction (docs/control-law.md).
     PlannedTracking,
@@ -166,7 +164,6 @@ impl ControllerArg {
             ControllerArg::Lqr => "lqr",
             ControllerArg::Smc => "smc",
             ControllerArg::Adaptive => "adaptive",
-            ControllerArg::AdaptivePlus => "adaptive-plus",
             ControllerArg::PlannedTracking => "planned-tracking",
         }
     }

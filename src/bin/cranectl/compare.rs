@@ -112,15 +112,13 @@ const PAPER_PROPOSED: PaperLaw = PaperLaw {
     final_error_is_bound: false,
 };
 
-/// The paper's law a controller kind stands for: the two baselines by name, every
-/// other kind is (a variant of) the paper's proposed controller.
+/// The paper's law a controller kind is set beside: the two baselines by name; the
+/// paper's adaptive law and planned-tracking beside the paper's proposed controller.
 fn paper_law(kind: ControllerKind) -> &'static PaperLaw {
     match kind {
         ControllerKind::Lqr => &PAPER_LQR,
         ControllerKind::Smc => &PAPER_SMC,
-        ControllerKind::Adaptive
-        | ControllerKind::AdaptivePlus
-        | ControllerKind::PlannedTracking => &PAPER_PROPOSED,
+        ControllerKind::Adaptive | ControllerKind::PlannedTracking => &PAPER_PROPOSED,
     }
 }
 
