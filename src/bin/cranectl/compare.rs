@@ -435,8 +435,11 @@ fn columns(experiment: Experiment) -> Vec<Column> {
         ""
     };
     cols.push(col("settled (s)", sim, false));
-    cols.push(col("T_opt (s)", sim, false));
-    cols.push(col("T_s / T_opt", sim, false));
+    // A kicked run's settled time is the recovery's, not the move's: no ratio.
+    if experiment == Experiment::One {
+        cols.push(col("T_opt (s)", sim, false));
+        cols.push(col("T_s / T_opt", sim, false));
+    }
     cols.push(col("peak |u| (N)", sim, false));
     cols
 }
@@ -474,14 +477,11 @@ fn cells(run: &Run, experiment: Experiment) -> Vec<String> {
         m.settled_time_s
             .map_or_else(|| "never".to_string(), |t| format!("{t:.3}")),
     );
-    out.push(
-        s.time_optimal_s
-            .map_or_else(|| "-".to_string(), |t| format!("{t:.3}")),
-    );
-    out.push(
-        s.time_optimal_ratio
-            .map_or_else(|| "-".to_string(), |r| format!("{r:.3}")),
-    );
+    if experiment == Experiment::One {
+        let or_dash = |v: Option<f64>| v.map_or_else(|| "-".to_string(), |v| format!("{v:.3}"));
+        out.push(or_dash(s.time_optimal_s));
+        out.push(or_dash(s.time_optimal_ratio));
+    }
     out.push(format!("{:.2}", m.peak_force_n));
     out
 }
@@ -531,7 +531,9 @@ fn footer(r: &ExperimentRuns) -> Vec<String> {
             "transport time: |x - x_d| <= {:.1} mm from then on (never: not at the end); \
              residual swing: max |theta| after it; settled: besides, |theta| <= {} deg from \
              then on; T_opt: the minimum time of the move with the largest swing the run \
-             used (`cranectl limit`, docs/control-law.md); \"-ff\": friction feed-forward on.",
+             used (`cranectl limit`, docs/control-law.md; Experiment 1 only: a kicked \
+             run's swing and settled time are the recovery's); \"-ff\": friction \
+             feed-forward on.",
             c.metrics.spec.position_tolerance_m * 1e3,
             c.metrics.spec.settle_swing_rad.to_degrees()
         ),
