@@ -88,7 +88,8 @@ fn sim_and_compare_report_settled_time_and_the_ratio_to_the_limit() {
 
     let report = json(&["compare", "--target", "0.3", "--duration", "6", "--json"]);
     let runs = report["runs"].as_array().expect("runs");
-    assert!(runs.len() >= 7, "{report}");
+    // lqr and smc without and with feed-forward, adaptive, planned-tracking.
+    assert_eq!(runs.len(), 6, "{report}");
     for run in runs {
         // Present for every run: a number, or null for a move that never settles.
         for key in [

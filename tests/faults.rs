@@ -142,6 +142,23 @@ impl Record {
         s.seq - 1
     }
 
+    /// The first tick after `from` from which the output stayed in the safe state up to
+    /// now, checking zero force. A host stall can delay the supervisor's verdict past
+    /// its freshness and put the output in the safe state for a tick or two before an
+    /// e-stop takes effect (the dead-man doing its job); that is not the e-stop's tick.
+    fn safe_for_good_from(&self, from: u64) -> u64 {
+        let after: Vec<_> = self.sensors.iter().filter(|s| s.seq > from).collect();
+        let last_unsafe = after
+            .iter()
+            .rposition(|s| s.flags & sensor_flags::SAFE_STATE == 0)
+            .map_or(0, |i| i + 1);
+        let s = after
+            .get(last_unsafe)
+            .unwrap_or_else(|| panic!("no tick in the safe state for good after tick {from}"));
+        assert_eq!(s.applied_force_n, 0.0, "sensor[{}]", s.seq);
+        s.seq - 1
+    }
+
     /// The first sensor tick stamped at or after `ns` (CLOCK_MONOTONIC).
     fn tick_at(&self, ns: u64) -> u64 {
         self.sensors
@@ -551,7 +568,7 @@ fn an_operator_estop_trips_at_once_and_status_shows_it() {
             .is_some_and(|s| s.stamp_ns > sent_ns + 100_000_000)
     });
     let from = rec.tick_at(sent_ns);
-    let safe = rec.first_safe_tick(from.saturating_sub(1));
+    let safe = rec.safe_for_good_from(from.saturating_sub(1));
     report(
         "operator e-stop, from starting `cranectl estop` (its own start-up included)",
         from,

@@ -188,8 +188,9 @@ impl TrackingParams {
     }
 }
 
-/// The trolley reference that puts the payload on the path point `r`.
-fn trolley_reference(r: &PathPoint, l: f64, g: f64) -> (ReferencePoint, f64, f64) {
+/// The trolley reference that puts the payload on the path point `r`, and the trolley's
+/// acceleration along it.
+fn trolley_reference(r: &PathPoint, l: f64, g: f64) -> (ReferencePoint, f64) {
     // theta_r = -atan(q), q = p'' / g, and its exact derivatives.
     let q = r.a / g;
     let (q1, q2) = (r.j / g, r.s / g);
@@ -210,7 +211,6 @@ fn trolley_reference(r: &PathPoint, l: f64, g: f64) -> (ReferencePoint, f64, f64
             omega_rad_per_s: omega,
         },
         accel,
-        alpha,
     )
 }
 
@@ -392,7 +392,7 @@ impl Controller for PlannedTracking {
             self.funnel_rho0_m = self.params.funnel.start_m;
         }
         planner.fold(t);
-        let (mut reference, mut accel_r, _) = trolley_reference(&planner.at(t), l, g);
+        let (mut reference, mut accel_r) = trolley_reference(&planner.at(t), l, g);
         let mut xi = self.errors(&e, &reference);
 
         // Leaving the reference: detect, let the observer converge, re-plan.
@@ -415,10 +415,16 @@ impl Controller for PlannedTracking {
             let a = -g * s / c;
             let j = -g * e.omega_rad_per_s / (c * c);
             let recovery = g * self.params.planner.recovery_swing_rad.tan();
+            // Back to the target (or, before any set-point, to where the payload is).
+            let target = if self.target_m.is_finite() {
+                self.target_m
+            } else {
+                p
+            };
             if let Some(planner) = self.planner.as_mut() {
                 planner.restart_from(t, p, v, a, j);
-                planner.plan_with(t, self.target_m, recovery.max(1.2 * a.abs()));
-                (reference, accel_r, _) = trolley_reference(&planner.at(t), l, g);
+                planner.plan_with(t, target, recovery.max(1.2 * a.abs()));
+                (reference, accel_r) = trolley_reference(&planner.at(t), l, g);
             }
             xi = self.errors(&e, &reference);
             let s = self.weighted(&xi);
@@ -555,7 +561,7 @@ mod tests {
             s: 20.0,
             c: 0.0,
         };
-        let (x, accel, _) = trolley_reference(&r, l, g);
+        let (x, accel) = trolley_reference(&r, l, g);
         assert!((x.x_m + l * x.theta_rad.sin() - r.p).abs() < 1e-15);
         assert!(
             (g * x.theta_rad.tan() + r.a).abs() < 1e-12,
