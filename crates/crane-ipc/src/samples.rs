@@ -35,6 +35,11 @@ pub mod sensor_flags {
     /// disabled): the supervisor's verdict was tripped, missing or stale, or a hardware
     /// stop input was active.
     pub const SAFE_STATE: u32 = 1 << 8;
+    /// The plant moves on the wall clock between reads (a board): the plant time
+    /// between two samples is the difference of their `stamp_ns`, however late a tick
+    /// was. Without it (crane-sim) the plant advances one period per tick.
+    /// [`super::SensorSample::periods_since`].
+    pub const WALL_CLOCK_PLANT: u32 = 1 << 9;
     /// The inputs that stop the crane in the I/O process itself, in the tick they are
     /// read: the e-stop input, the limit switches and the drive alarm.
     pub const HARDWARE_STOP: u32 = ESTOP_INPUT | LIMIT_POSITIVE | LIMIT_NEGATIVE | DRIVE_ALARM;
@@ -89,6 +94,22 @@ pub struct SensorSample {
     pub flags: u32,
     /// Ticks in a row so far without a fresh command (0 when the last one was fresh).
     pub missed_in_a_row: u32,
+}
+
+impl SensorSample {
+    /// Control periods of plant time from `previous` to this sample, for a law whose
+    /// clock must follow the plant's: the `seq` step, or, when the plant moves on the
+    /// wall clock ([`sensor_flags::WALL_CLOCK_PLANT`]), the stamps' difference rounded
+    /// to whole periods if that is more (a tick that a stall made 4 ms late comes 4
+    /// periods after its predecessor, although its `seq` is one more).
+    pub fn periods_since(&self, previous: &SensorSample, period_ns: u64) -> u64 {
+        let by_seq = self.seq.saturating_sub(previous.seq);
+        if self.flags & sensor_flags::WALL_CLOCK_PLANT == 0 || period_ns == 0 {
+            return by_seq;
+        }
+        let elapsed_ns = self.stamp_ns.saturating_sub(previous.stamp_ns);
+        by_seq.max((elapsed_ns + period_ns / 2) / period_ns)
+    }
 }
 
 /// `command`: the controller's answer to `sensor[seq]`.
@@ -338,3 +359,51 @@ const _: () = assert!(size_of::<RequestSample>() == 24);
 const _: () = assert!(size_of::<PercentilesNs>() == 40);
 const _: () = assert!(size_of::<StatusSample>() == 168);
 const _: () = assert!(align_of::<SensorSample>() == 8);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn at(seq: u64, stamp_ns: u64, flags: u32) -> SensorSample {
+        SensorSample {
+            seq,
+            stamp_ns,
+            flags,
+            ..SensorSample::default()
+        }
+    }
+
+    #[test]
+    fn a_board_stall_counts_the_wall_clock_periods_and_a_simulator_stall_does_not() {
+        const MS: u64 = 1_000_000;
+        let wall = sensor_flags::WALL_CLOCK_PLANT;
+        // On time, a little early or late: one period.
+        assert_eq!(
+            at(41, 41_300_000, wall).periods_since(&at(40, 40 * MS, wall), MS),
+            1
+        );
+        assert_eq!(
+            at(41, 40_600_000, wall).periods_since(&at(40, 40 * MS, wall), MS),
+            1
+        );
+        // A tick 4 ms late on a board: four periods of plant time, one seq.
+        assert_eq!(
+            at(41, 44 * MS, wall).periods_since(&at(40, 40 * MS, wall), MS),
+            4
+        );
+        // The same stall in crane-sim: its plant waited for the tick.
+        assert_eq!(at(41, 44 * MS, 0).periods_since(&at(40, 40 * MS, 0), MS), 1);
+        // Samples the reader missed count, whatever the stamps say.
+        assert_eq!(
+            at(45, 41 * MS, wall).periods_since(&at(40, 40 * MS, wall), MS),
+            5
+        );
+        assert_eq!(at(45, 41 * MS, 0).periods_since(&at(40, 40 * MS, 0), MS), 5);
+        // A stamp that went backwards (a restarted process) or a zero period: the seq.
+        assert_eq!(at(41, 0, wall).periods_since(&at(40, 40 * MS, wall), MS), 1);
+        assert_eq!(
+            at(41, 44 * MS, wall).periods_since(&at(40, 40 * MS, wall), 0),
+            1
+        );
+    }
+}

@@ -59,7 +59,7 @@ pub fn run_controller(config: &Config, shutdown: &Shutdown) -> Result<ProcessRep
     let mut stats = TimingStats::new();
     let mut steps: u64 = 0;
     let mut lost: u64 = 0;
-    let mut last_seq: Option<u64> = None;
+    let mut last: Option<SensorSample> = None;
     let mut target: Option<f64> = None;
     let mut hold_at: Option<f64> = None;
 
@@ -95,16 +95,16 @@ pub fn run_controller(config: &Config, shutdown: &Shutdown) -> Result<ProcessRep
         let mut newest: Option<SensorSample> = None;
         drain("sensor", &sensor_sub, |s| newest = Some(s))?;
         let Some(sample) = newest else { continue };
-        if last_seq.is_some_and(|l| sample.seq <= l) {
+        if last.is_some_and(|l| sample.seq <= l.seq) {
             continue; // poll mode: no new sample this period
         }
-        if let Some(l) = last_seq {
-            let skipped = sample.seq - l - 1;
-            lost += skipped;
-            // The law's clock follows the plant's: the ticks it did not see passed too.
-            law.skip(skipped);
+        if let Some(l) = &last {
+            lost += sample.seq - l.seq - 1;
+            // The law's clock follows the plant's: the ticks it did not see passed too,
+            // and so did the time a stalled I/O process left the board's plant alone.
+            law.skip(sample.periods_since(l, period_ns).saturating_sub(1));
         }
-        last_seq = Some(sample.seq);
+        last = Some(sample);
         if rt.controller_wake == WakeMode::Poll && ticker.is_none() && sample.deadline_ns > 0 {
             let mut first = sample.deadline_ns + offset_ns;
             while first <= woke_ns {

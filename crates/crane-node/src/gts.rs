@@ -125,7 +125,8 @@ impl IoDevice for GtsDevice {
                 estimate,
             },
             truth: None,
-            flags: flags_of_status(word[0]),
+            // The trolley moves while the tick thread is late or stalled.
+            flags: flags_of_status(word[0]) | sensor_flags::WALL_CLOCK_PLANT,
         })
     }
 

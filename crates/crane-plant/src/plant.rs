@@ -88,6 +88,24 @@ impl Plant {
         s
     }
 
+    /// The state `dt_s` seconds after `state` (the state at time `t_s`), with `u_n` held:
+    /// for a plant sampled at irregular instants (a board in real time). RK4 steps of at
+    /// most `period / substeps`; no kick is applied (kicks belong to [`Plant::advance`]).
+    /// `dt_s <= 0` (or NaN) returns `state`.
+    pub fn advance_by(&self, state: State, t_s: f64, dt_s: f64, u_n: f64) -> State {
+        if dt_s.is_nan() || dt_s <= 0.0 {
+            return state;
+        }
+        let h_max = self.period_s / f64::from(self.substeps);
+        let steps = (dt_s / h_max).ceil().max(1.0);
+        let h = dt_s / steps;
+        let mut s = state;
+        for i in 0..steps as u32 {
+            s = self.rk4_step(s, t_s + f64::from(i) * h, h, u_n);
+        }
+        s
+    }
+
     fn rk4_step(&self, s: State, t: f64, h: f64, u: f64) -> State {
         let y = s.to_array();
         let at = |k: &[f64; 4], c: f64| {

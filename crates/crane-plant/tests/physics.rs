@@ -291,3 +291,41 @@ fn pivot_damping_dissipates_c_theta_dot_squared_and_keeps_momentum() {
     let zero = undamped.with_pivot_damping(0.0);
     assert_eq!(undamped.advance(s0, 0.0, 1.0), zero.advance(s0, 0.0, 1.0));
 }
+
+/// A plant read at irregular instants (`advance_by`) follows the same trajectory as the
+/// periodic one: 0.3 ms, 1.7 ms and 1.0 ms pieces over each 3 ms give the state of three
+/// 1 ms periods to integration accuracy, and a zero or negative interval changes nothing.
+#[test]
+fn advancing_by_irregular_intervals_follows_the_periodic_trajectory() {
+    let plant = Plant::new(P, RIG_FRICTION, Disturbance::None, T, 4);
+    let start = State {
+        x_m: 0.1,
+        v_m_per_s: 0.3,
+        theta_rad: 0.05,
+        omega_rad_per_s: -0.2,
+    };
+    let (mut periodic, mut irregular) = (start, start);
+    let mut t = 0.0;
+    for _ in 0..300 {
+        for _ in 0..3 {
+            periodic = plant.advance(periodic, t, 4.0);
+            t += T;
+        }
+        let t0 = t - 3.0 * T;
+        irregular = plant.advance_by(irregular, t0, 0.0003, 4.0);
+        irregular = plant.advance_by(irregular, t0 + 0.0003, 0.0017, 4.0);
+        irregular = plant.advance_by(irregular, t0 + 0.002, 0.001, 4.0);
+    }
+    let (a, b) = (periodic.to_array(), irregular.to_array());
+    for i in 0..4 {
+        assert!(
+            (a[i] - b[i]).abs() < 1e-9,
+            "state {i}: {} vs {}",
+            a[i],
+            b[i]
+        );
+    }
+    assert_eq!(plant.advance_by(start, 0.0, 0.0, 4.0), start);
+    assert_eq!(plant.advance_by(start, 0.0, -1.0, 4.0), start);
+    assert_eq!(plant.advance_by(start, 0.0, f64::NAN, 4.0), start);
+}

@@ -9,12 +9,12 @@ use crate::config::Config;
 use crate::control::Control;
 use crate::{AXES, DACS, ENCODERS};
 
-/// Plant step: 1 ms, as the board's servo period.
+/// The longest plant step: 1 ms, as the board's servo period.
 const STEP_S: f64 = 0.001;
-/// RK4 sub-steps per plant step.
+/// RK4 sub-steps per plant step (so RK4 steps of at most 0.25 ms).
 const SUBSTEPS: u32 = 4;
-/// At most this many plant steps are simulated per call; older time is skipped.
-const MAX_CATCH_UP_STEPS: u64 = 1000;
+/// At most this much time is simulated per call; older time is skipped.
+const MAX_CATCH_UP_S: f64 = 1.0;
 
 /// Status word bits (`GT_GetSts`).
 pub mod sts {
@@ -42,8 +42,8 @@ pub struct Board {
     /// The true plant state.
     pub state: State,
     opened: Instant,
-    steps: u64,
-    skipped_ms: u64,
+    /// The time since `GT_Open` that `state` stands at (simulated plus skipped).
+    now_s: f64,
     /// DAC outputs as last written.
     pub dac: [i16; DACS],
     /// Axis on (`GT_AxisOn`), per axis.
@@ -82,8 +82,7 @@ impl Board {
             braked: plant(true),
             state: State::REST,
             opened: now,
-            steps: 0,
-            skipped_ms: 0,
+            now_s: 0.0,
             dac: [0; DACS],
             axis_on: [false; AXES],
             servo_do: [false; AXES],
@@ -142,8 +141,10 @@ impl Board {
         self.state.x_m <= self.cfg.limit_negative_m
     }
 
-    /// Take the inputs of the control file, then advance the plant in 1 ms steps up to
-    /// `now` (at most 1000 of them, 1 s; older time is skipped).
+    /// Take the inputs of the control file, then advance the plant to `now` exactly
+    /// (RK4 steps of at most 0.25 ms; at most 1 s is simulated, older time is skipped).
+    /// The plant is continuous, as a real one is: a read 30 us late sees the state 30 us
+    /// later, not the state of a 1 ms grid.
     pub fn advance(&mut self, control: &Control, now: Instant) {
         if control.estop {
             self.estop_latched = true;
@@ -163,19 +164,22 @@ impl Board {
             self.state = kick.apply_kick(&self.driven.params, self.state);
             self.last_kick = control.kick_omega_rad_per_s;
         }
-        let target = self.clock_ms(now);
-        let done = self.steps + self.skipped_ms;
-        if target > done + MAX_CATCH_UP_STEPS {
-            self.skipped_ms += target - done - MAX_CATCH_UP_STEPS;
+        let target_s = now.saturating_duration_since(self.opened).as_secs_f64();
+        if target_s > self.now_s + MAX_CATCH_UP_S {
+            self.now_s = target_s - MAX_CATCH_UP_S;
         }
-        while self.steps + self.skipped_ms < target {
-            let plant = if self.drive_on() {
-                &self.driven
-            } else {
-                &self.braked
-            };
-            self.state = plant.advance(self.state, self.steps as f64 * STEP_S, self.force_n());
-            self.steps += 1;
+        let plant = if self.drive_on() {
+            &self.driven
+        } else {
+            &self.braked
+        };
+        // In pieces of at most a step, so that a limit switch reached mid-way withholds
+        // the force from the next piece on.
+        while self.now_s < target_s {
+            let dt_s = (target_s - self.now_s).min(STEP_S);
+            let force_n = self.force_n();
+            self.state = plant.advance_by(self.state, self.now_s, dt_s, force_n);
+            self.now_s += dt_s;
         }
     }
 

@@ -89,11 +89,13 @@
 //! - `GT_Reset` sets every DAC to 0, turns every axis and output off, clears the latches
 //!   and makes every encoder read 0; the plant and the clock go on.
 //! - `GT_LoadConfig(file)` only checks that the file exists and is readable (else 1).
-//! - Real time: every call on the open board first advances the plant in 1 ms steps up
-//!   to the present (`std::time::Instant`, CLOCK_MONOTONIC) since `GT_Open`, with the
-//!   force as it was since the previous call (zero-order hold). At most 1 s of steps is
-//!   simulated per call; the rest of a longer gap (a debugger pause) is skipped. The
-//!   plant starts at rest at `x = 0` on each `GT_Open`.
+//! - Real time: every call on the open board first advances the plant to the present
+//!   (`std::time::Instant`, CLOCK_MONOTONIC) since `GT_Open`, exactly, not on a grid
+//!   (RK4 steps of at most 0.25 ms), with the force as it was since the previous call
+//!   (zero-order hold). A read a few microseconds late sees the plant a few
+//!   microseconds later, as on the rig. At most 1 s is simulated per call; the rest of
+//!   a longer gap (a debugger pause) is skipped. The plant starts at rest at `x = 0` on
+//!   each `GT_Open`.
 //! - `clock` outputs (may be null): milliseconds since `GT_Open`.
 //! - The hardware lives in one process-global `std::sync::Mutex`: every call locks it
 //!   (blocking, never -8). A fixture can afford it; the real library is not like that.

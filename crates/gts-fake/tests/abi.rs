@@ -235,15 +235,19 @@ fn the_dac_drives_the_trolley_in_real_time() {
     assert_eq!(dac(1, &[16384]), 0);
     sleep_ms(30);
     assert_eq!((pos(1), vel(1), pos(2)), (0.0, 0.0, 0.0));
+    // (The DAC is zero whenever the drive is on for a moment: the plant is continuous,
+    // so even microseconds of +15 N would move it.)
+    assert_eq!(dac(1, &[0]), 0);
     assert_eq!(GT_AxisOn(1), 0);
     assert_eq!(GT_SetDoBit(10, 1, 1), 0);
     assert_eq!(sts(1) & SERVO_ON, 0);
+    assert_eq!(dac(1, &[16384]), 0);
     sleep_ms(30);
     assert_eq!((pos(1), vel(1)), (0.0, 0.0));
     // Another DAC moves nothing.
+    assert_eq!(dac(1, &[0]), 0);
     assert_eq!(GT_SetDoBit(10, 1, 0), 0);
     assert_eq!(dac(2, &[16384]), 0);
-    assert_eq!(dac(1, &[0]), 0);
     sleep_ms(30);
     assert_eq!((pos(1), vel(1)), (0.0, 0.0));
     assert_eq!(GT_Close(), 0);

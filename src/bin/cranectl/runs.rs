@@ -683,18 +683,19 @@ pub fn replay(run: &Path, overrides: Option<&Path>, json: bool) -> Result<(), Fa
     let mut first: Option<Divergence> = None;
     let mut differing = 0u64;
     let mut cut_at = None;
-    let mut last_seq: Option<u64> = None;
+    let period_ns = (config.control.period_s * 1e9).round() as u64;
+    let mut last: Option<&SensorSample> = None;
     for c in &r.commands {
-        // Ticks the controller skipped (it answered the newest sample) pass for the law
-        // as they did in the run.
-        if let Some(l) = last_seq {
-            law.skip(c.seq.saturating_sub(l + 1));
-        }
-        last_seq = Some(c.seq);
         let Some(s) = sensors.find(|s| s.seq >= c.seq).filter(|s| s.seq == c.seq) else {
             cut_at = Some(c.seq);
             break;
         };
+        // Ticks the controller skipped (it answered the newest sample), and a stalled
+        // board's plant time, pass for the law as they did in the run.
+        if let Some(l) = last {
+            law.skip(s.periods_since(l, period_ns).saturating_sub(1));
+        }
+        last = Some(s);
         let measured = State {
             x_m: s.x_m,
             v_m_per_s: s.v_m_per_s,
