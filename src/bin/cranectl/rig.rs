@@ -390,6 +390,16 @@ pub fn execute(config: &Config, args: &RigArgs, mode: ModeArg) -> Result<RigOutc
             )));
         }
     }
+    // The supervisor judges the closing sample too: let its verdict be published
+    // before the others (the logger among them) are told to stop, so the run file has
+    // it. Bounded: a supervisor that has died is reported below, not waited for.
+    let closing = score.last_seq;
+    let until = Instant::now() + Duration::from_millis(500);
+    while score.last_verdict.map(|v| v.seq) < closing && Instant::now() < until {
+        drain("supervisor", &verdict_sub, |v| score.last_verdict = Some(v))
+            .map_err(|e| Failure::Runtime(e.to_string()))?;
+        std::thread::sleep(Duration::from_millis(1));
+    }
     request(&request_pub, request_kind::STOP, 0)?;
     let (processes, logger) = children.stop_all()?;
     drain("supervisor", &verdict_sub, |v| score.last_verdict = Some(v))
