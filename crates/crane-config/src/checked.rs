@@ -1,10 +1,11 @@
 //! Validation of the raw file into checked types.
 
+use crate::echo::{bound, string, value};
 use crate::raw::{
     RawAdaptive, RawConfig, RawCrane, RawDisturbance, RawFaults, RawFriction, RawPlanner,
     RawRealtime, RawRuntime, RawSupervisor, RawTracking,
 };
-use crate::{ConfigError, FieldError};
+use crate::{ConfigError, FieldError, cross};
 use crane_control::{
     Adaptive, AdaptiveFunnels, AdaptiveGains, AdaptiveParams, AdaptiveStart, AnyController,
     FilterStart, ForceLimit, FrictionFeedForward, FunnelSpec, Limited, Lqr, LqrGain,
@@ -179,6 +180,13 @@ pub struct RuntimeConfig {
     /// supervisor verdict is armed and judged a tick `j` with `k - j <` this,
     /// `1..=1000`; otherwise the output goes to its safe state.
     pub verdict_staleness_ticks: u32,
+    /// Real time: a command or verdict published more than this long ago is stale,
+    /// whatever the tick count says (a stalled I/O process resumes with old answers),
+    /// milliseconds, `1..=1000`.
+    pub max_answer_age_ms: u32,
+    /// Real time: a tick decided more than this long after its deadline applies no
+    /// force (and is counted), milliseconds, `1..=1000`.
+    pub max_tick_lateness_ms: u32,
     /// Real time: how long after its deadline the I/O process waits for the answers of
     /// its tick before it applies the latest fresh command, microseconds, `10..=950`.
     pub command_budget_us: u32,
@@ -446,7 +454,12 @@ impl fmt::Display for Range {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let lo = if self.lo_open { "<" } else { "<=" };
         let hi = if self.hi_open { "<" } else { "<=" };
-        write!(f, "{} {lo} value {hi} {} (finite)", self.lo, self.hi)
+        write!(
+            f,
+            "{} {lo} value {hi} {} (finite)",
+            bound(self.lo),
+            bound(self.hi)
+        )
     }
 }
 
@@ -481,16 +494,27 @@ const POSITIVE_SMC_GAIN: Range = open_closed(0.0, 1.0e4);
 const TANH_GAIN: Range = open_closed(0.0, 1.0e6);
 const TOLERANCE: Range = open_closed(0.0, 1.0);
 
-struct Checker {
+/// Collects every problem of a file, so that all are reported together.
+pub(crate) struct Checker {
     problems: Vec<FieldError>,
 }
 
 impl Checker {
+    /// Whether a problem was reported for any of `fields` or inside them
+    /// (`simulation.limit_switches_m` covers `simulation.limit_switches_m[0]`). A
+    /// cross-check is only made on values that passed their own checks: one bad value
+    /// is one message.
+    pub(crate) fn reported(&self, fields: &[&str]) -> bool {
+        self.problems
+            .iter()
+            .any(|p| fields.iter().any(|f| p.field.starts_with(f)))
+    }
+
     fn f(&mut self, field: &str, v: f64, range: Range) -> f64 {
         if !range.contains(v) {
             self.problems.push(FieldError {
                 field: field.to_string(),
-                value: format!("{v:?}"),
+                value: value(v),
                 allowed: range.to_string(),
             });
         }
@@ -508,7 +532,8 @@ impl Checker {
         v.clamp(lo, hi)
     }
 
-    fn other(&mut self, field: &str, value: String, allowed: &str) {
+    /// `value` (already formatted by [`crate::echo`]) of `field` is not allowed.
+    pub(crate) fn other(&mut self, field: &str, value: String, allowed: &str) {
         self.problems.push(FieldError {
             field: field.to_string(),
             value,
@@ -520,7 +545,7 @@ impl Checker {
         if !valid_prefix(&r.service_prefix) {
             self.other(
                 "runtime.service_prefix",
-                format!("{:?}", r.service_prefix),
+                string(&r.service_prefix),
                 "1 to 64 characters of A-Z a-z 0-9 _ -, segments separated by /",
             );
         }
@@ -530,7 +555,7 @@ impl Checker {
             other => {
                 self.other(
                     "runtime.controller_wake",
-                    format!("{other:?}"),
+                    string(other),
                     "\"event\" or \"poll\"",
                 );
                 WakeMode::Event
@@ -539,7 +564,7 @@ impl Checker {
         if !matches!(r.io_process.as_str(), "crane-sim" | "crane-gts400") {
             self.other(
                 "runtime.io_process",
-                format!("{:?}", r.io_process),
+                string(&r.io_process),
                 "\"crane-sim\" or \"crane-gts400\"",
             );
         }
@@ -550,6 +575,14 @@ impl Checker {
             verdict_staleness_ticks: self.int(
                 "runtime.verdict_staleness_ticks",
                 r.verdict_staleness_ticks,
+                1,
+                1000,
+            ) as u32,
+            max_answer_age_ms: self.int("runtime.max_answer_age_ms", r.max_answer_age_ms, 1, 1000)
+                as u32,
+            max_tick_lateness_ms: self.int(
+                "runtime.max_tick_lateness_ms",
+                r.max_tick_lateness_ms,
                 1,
                 1000,
             ) as u32,
@@ -581,8 +614,8 @@ impl Checker {
         if rail_min_m >= rail_max_m {
             self.other(
                 "supervisor.rail_max_m",
-                format!("{rail_max_m:?}"),
-                &format!("> supervisor.rail_min_m = {rail_min_m}"),
+                value(rail_max_m),
+                &format!("> supervisor.rail_min_m = {}", bound(rail_min_m)),
             );
         }
         let limits = crane_envelope::Limits {
@@ -610,6 +643,13 @@ impl Checker {
                 1,
                 1000,
             ) as u64,
+            max_sensor_interval_ns: self.int(
+                "supervisor.max_sensor_interval_ms",
+                r.max_sensor_interval_ms,
+                1,
+                10_000,
+            ) as u64
+                * 1_000_000,
             max_command_age_ticks: self.int(
                 "supervisor.max_command_age_ticks",
                 r.max_command_age_ticks,
@@ -645,7 +685,7 @@ impl Checker {
             other => {
                 self.other(
                     "supervisor.eq15",
-                    format!("{other:?}"),
+                    string(other),
                     "\"off\", \"warn\" or \"trip\"",
                 );
                 crane_envelope::Eq15Mode::Off
@@ -666,10 +706,10 @@ impl Checker {
         let from = tick("estop_input_from_tick", r.estop_input_from_tick);
         let ticks = tick("estop_input_ticks", r.estop_input_ticks);
         let invert_force_from_tick = tick("invert_force_from_tick", r.invert_force_from_tick);
-        if ticks.is_some() && from.is_none() {
+        if let (Some(ticks), None) = (ticks, from) {
             self.other(
                 "faults.estop_input_ticks",
-                format!("{ticks:?}"),
+                ticks.to_string(),
                 "only with faults.estop_input_from_tick",
             );
         }
@@ -687,7 +727,7 @@ impl Checker {
         if !path.starts_with('/') || path.len() > 255 {
             self.other(
                 "runtime.iceoryx2_config",
-                format!("{path:?}"),
+                string(path),
                 "\"\" (iceoryx2's own search) or an absolute path of at most 255 bytes",
             );
             return None;
@@ -859,7 +899,7 @@ impl Checker {
             other => {
                 self.other(
                     &format!("{AT}.filter_start"),
-                    format!("{other:?}"),
+                    string(other),
                     "one of steady, zero",
                 );
                 FilterStart::Steady
@@ -870,8 +910,8 @@ impl Checker {
         if kappa0 < kappa_inf {
             self.other(
                 &format!("{AT}.kappa0"),
-                format!("{kappa0:?}"),
-                &format!("kappa0 >= kappa_inf = {kappa_inf}"),
+                value(kappa0),
+                &format!("kappa0 >= kappa_inf = {}", bound(kappa_inf)),
             );
         }
         AdaptiveParams {
@@ -924,8 +964,8 @@ impl Checker {
         if margin_deg >= max_swing_deg {
             self.other(
                 &format!("{P}.swing_margin_deg"),
-                format!("{margin_deg:?}"),
-                &format!("0 <= value < {P}.max_swing_deg = {max_swing_deg}"),
+                value(margin_deg),
+                &format!("0 <= value < {P}.max_swing_deg = {}", bound(max_swing_deg)),
             );
         }
         let max_force_n = self.f(&format!("{P}.max_force_n"), p.max_force_n, MAX_FORCE);
@@ -933,8 +973,11 @@ impl Checker {
         if actuator_limit_n > 0.0 && max_force_n > actuator_limit_n {
             self.other(
                 &format!("{P}.max_force_n"),
-                format!("{max_force_n:?}"),
-                &format!("0 < value <= control.max_force_n = {actuator_limit_n}"),
+                value(max_force_n),
+                &format!(
+                    "0 < value <= control.max_force_n = {}",
+                    bound(actuator_limit_n)
+                ),
             );
         }
         let funnel_end_m = self.f(
@@ -950,8 +993,8 @@ impl Checker {
         if funnel_start_m < funnel_end_m {
             self.other(
                 &format!("{T}.funnel_start_m"),
-                format!("{funnel_start_m:?}"),
-                &format!("{T}.funnel_end_m = {funnel_end_m} <= value <= 10"),
+                value(funnel_start_m),
+                &format!("{T}.funnel_end_m = {} <= value <= 10", bound(funnel_end_m)),
             );
         }
         TrackingParams {
@@ -1100,7 +1143,7 @@ pub(crate) fn validate(raw: &RawConfig, source_name: &str) -> Result<Config, Con
     if negative >= positive {
         c.other(
             "simulation.limit_switches_m",
-            format!("{switches:?}"),
+            format!("[{}, {}]", value(switches[0]), value(switches[1])),
             "[negative, positive] with negative < positive",
         );
     }
@@ -1158,7 +1201,7 @@ pub(crate) fn validate(raw: &RawConfig, source_name: &str) -> Result<Config, Con
         let names: Vec<_> = ControllerKind::ALL.iter().map(|k| k.name()).collect();
         c.other(
             "control.controller",
-            format!("{:?}", k.controller),
+            string(&k.controller),
             &format!("one of {}", names.join(", ")),
         );
         ControllerKind::Lqr
@@ -1178,10 +1221,10 @@ pub(crate) fn validate(raw: &RawConfig, source_name: &str) -> Result<Config, Con
     {
         c.other(
             "control.smc.alpha21",
-            format!("{:?}", smc.alpha21),
+            value(smc.alpha21),
             &format!(
                 "|alpha21| < control.model.rope_length_m = {} (the law divides by l - alpha21 cos theta)",
-                model.rope_length_m
+                bound(model.rope_length_m)
             ),
         );
     }
@@ -1301,11 +1344,7 @@ pub(crate) fn validate(raw: &RawConfig, source_name: &str) -> Result<Config, Con
     let logger = LoggerConfig {
         dir: {
             if raw.logger.dir.trim().is_empty() {
-                c.other(
-                    "logger.dir",
-                    format!("{:?}", raw.logger.dir),
-                    "a directory path",
-                );
+                c.other("logger.dir", string(&raw.logger.dir), "a directory path");
             }
             std::path::PathBuf::from(&raw.logger.dir)
         },
@@ -1317,6 +1356,16 @@ pub(crate) fn validate(raw: &RawConfig, source_name: &str) -> Result<Config, Con
         ) as u32,
         min_free_mib: c.int("logger.min_free_mib", raw.logger.min_free_mib, 0, 1_000_000) as u64,
     };
+    cross::check(
+        &mut c,
+        cross::Checked {
+            raw,
+            plant: &plant,
+            simulation: &simulation,
+            control: &control,
+            supervisor: &supervisor,
+        },
+    );
     if !c.problems.is_empty() {
         return Err(ConfigError::Invalid {
             source_name: source_name.to_string(),

@@ -1,7 +1,7 @@
 //! Layering a file over the built-in default.
 
 use crate::raw::RawConfig;
-use crate::{ConfigError, DEFAULT_TOML};
+use crate::{ConfigError, DEFAULT_TOML, echo};
 
 /// Tables chosen whole: they select one of several alternatives, so mixing the
 /// default's keys with the file's would make a nonsense combination.
@@ -18,15 +18,45 @@ pub(crate) fn layered_raw(user: toml::Table, source_name: &str) -> Result<RawCon
     merge(&mut base, user, &mut Vec::new());
     serde_path_to_error::deserialize(toml::Value::Table(base)).map_err(|e| {
         let field = e.path().to_string();
+        let raw_message = e.into_inner().to_string();
+        let mut message = echo::message(&raw_message);
+        if let Some(hint) = unit_hint(&raw_message) {
+            // At the end of serde's first line, before toml's "in `table`".
+            let end = message.find('\n').unwrap_or(message.len());
+            message.insert_str(end, &hint);
+        }
         ConfigError::Schema {
             source_name: source_name.to_string(),
             field: if field == "." {
                 "(top level)".to_string()
             } else {
-                field
+                echo::path(&field)
             },
-            message: e.into_inner().to_string().trim_end().to_string(),
+            message,
         }
+    })
+}
+
+/// The units an angle is given in, as key suffixes: a key with the other one is
+/// most likely the same quantity in the wrong unit.
+const ANGLE_UNITS: [(&str, &str); 2] = [("_deg", "degrees"), ("_rad", "radians")];
+
+/// For serde's "unknown field `max_swing_rad`, expected one of ..., `max_swing_deg`,
+/// ...": the key the table has in the other angle unit, as `; ...` to append.
+fn unit_hint(message: &str) -> Option<String> {
+    let (_, rest) = message.split_once("unknown field `")?;
+    let (key, expected) = rest.split_once('`')?;
+    ANGLE_UNITS.iter().find_map(|&(unit, _)| {
+        let (stem, tail) = key.rsplit_once(unit)?;
+        ANGLE_UNITS
+            .iter()
+            .filter(|&&(other, _)| other != unit)
+            .find_map(|&(other, name)| {
+                let known = format!("{stem}{other}{tail}");
+                expected
+                    .contains(&format!("`{known}`"))
+                    .then(|| format!("; this table gives it in {name}: `{known}`"))
+            })
     })
 }
 

@@ -13,6 +13,20 @@
 //!    range check is written as "inside the range", so a NaN fails it; every failure
 //!    names the file, the field, the value and the allowed range, and all failures of a
 //!    file are reported together.
+//! 3. **Cross-checks** between tables, on the values that passed their own checks:
+//!    the supervisor's rail limits and the initial position strictly inside
+//!    `simulation.limit_switches_m`; the initial position and `control.target_m` on the
+//!    rail the supervisor allows; the initial swing (`_rad`) and the planner's swing
+//!    bounds (`_deg`) inside `supervisor.max_swing_deg`, compared in one unit and
+//!    reported in both; a directly given `control.lqr.gain` that makes
+//!    `[control.model]`, linearised at the target, stable under `u = -K X` (otherwise
+//!    the closed-loop eigenvalue of `A - B K` with the largest real part is reported).
+//!
+//! Error messages stay readable whatever the input: echoed strings are cut to 60
+//! characters with their length appended, numbers keep at most 17 significant digits
+//! (`1e308`, not 309 digits), a file that is not UTF-8 or not TOML is reported with the
+//! line and column of the first bad byte or token, and an unknown key with `_deg` for
+//! `_rad` (or the reverse) is told the key the table has.
 //!
 //! [`ControlConfig::build`] then designs the configured controller (an LQR gain from
 //! the Riccati equation can fail too, and is reported the same way).
@@ -27,6 +41,8 @@
 //! ```
 
 mod checked;
+mod cross;
+mod echo;
 mod layer;
 pub mod raw;
 
@@ -76,12 +92,27 @@ pub enum ConfigError {
         /// The I/O error.
         error: std::io::Error,
     },
+    /// The file is not UTF-8 text (TOML must be).
+    #[error(
+        "{source_name}: not valid UTF-8 at line {line}, column {column} (byte {offset}): a configuration is UTF-8 text"
+    )]
+    Encoding {
+        /// The file.
+        source_name: String,
+        /// 1-based line of the first invalid byte.
+        line: usize,
+        /// 1-based column of the first invalid byte, in characters.
+        column: usize,
+        /// Its offset in the file, in bytes from 0.
+        offset: usize,
+    },
     /// The file is not valid TOML.
     #[error("{source_name}: not valid TOML: {message}")]
     Syntax {
         /// The file.
         source_name: String,
-        /// The parser's message, with line and column.
+        /// The parser's message, with line and column and an excerpt of the line (the
+        /// echoed input cut to a readable length).
         message: String,
     },
     /// A key is unknown, missing or of the wrong type.
@@ -136,11 +167,29 @@ impl Config {
     /// Read, layer and validate the file at `path`.
     pub fn load(path: &Path) -> Result<Config, ConfigError> {
         let source_name = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|error| ConfigError::Read {
+        let bytes = std::fs::read(path).map_err(|error| ConfigError::Read {
             source_name: source_name.clone(),
             error,
         })?;
-        Config::from_toml_str(&text, &source_name)
+        Config::from_toml_bytes(&bytes, &source_name)
+    }
+
+    /// As [`Config::from_toml_str`], for the bytes of a file: bytes that are not UTF-8
+    /// are refused with the line and column of the first invalid one.
+    pub fn from_toml_bytes(bytes: &[u8], source_name: &str) -> Result<Config, ConfigError> {
+        let text = std::str::from_utf8(bytes).map_err(|e| {
+            let offset = e.valid_up_to();
+            // The bytes before the first invalid one are valid UTF-8 by definition.
+            let valid = std::str::from_utf8(&bytes[..offset]).unwrap_or_default();
+            let (line, column) = echo::line_column(valid, offset);
+            ConfigError::Encoding {
+                source_name: source_name.to_string(),
+                line,
+                column,
+                offset,
+            }
+        })?;
+        Config::from_toml_str(text, source_name)
     }
 
     /// Layer `text` over the default and validate it; `source_name` names it in errors.
@@ -149,7 +198,7 @@ impl Config {
             .parse()
             .map_err(|e: toml::de::Error| ConfigError::Syntax {
                 source_name: source_name.to_string(),
-                message: e.to_string().trim_end().to_string(),
+                message: syntax_message(text, &e),
             })?;
         Config::from_table(user, source_name)
     }
@@ -163,5 +212,22 @@ impl Config {
     /// The effective configuration as TOML (what `cranectl config show` prints).
     pub fn to_toml(&self) -> String {
         toml::to_string(&self.raw).unwrap_or_else(|e| format!("# cannot print: {e}\n"))
+    }
+}
+
+/// The TOML parser's complaint about `text` as `line L, column C: what`, with an
+/// excerpt of the line. Not the parser's own rendering: that repeats the whole line,
+/// however long.
+fn syntax_message(text: &str, e: &toml::de::Error) -> String {
+    let what = echo::message(e.message());
+    match e.span() {
+        Some(span) => {
+            let (line, column) = echo::line_column(text, span.start);
+            format!(
+                "line {line}, column {column}: {what}\n{}",
+                echo::excerpt(text, span.start)
+            )
+        }
+        None => what,
     }
 }

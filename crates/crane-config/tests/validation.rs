@@ -299,7 +299,7 @@ fn whole_number_and_choice_fields_are_checked() {
         ),
         (
             "[faults]\nestop_input_ticks = 5",
-            "faults.estop_input_ticks = Some(5) is not allowed: only with faults.estop_input_from_tick",
+            "faults.estop_input_ticks = 5 is not allowed: only with faults.estop_input_from_tick",
         ),
         (
             "[control.smc]\nalpha21 = 0.8",
