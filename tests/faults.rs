@@ -450,6 +450,67 @@ fn a_stalled_or_killed_controller_means_the_safe_state_within_the_staleness_limi
     alive(&mut procs, &[rig.sim, rig.supervisor]);
 }
 
+/// The I/O process stalled (SIGSTOP for 500 ms) mid-move: the tick after it resumes
+/// applies no force (its answers are 500 ms old on the wall clock, whatever the tick
+/// count says), the supervisor trips naming the stall, and the output stays in its
+/// safe state until a reset.
+#[test]
+fn a_stalled_io_process_resumes_without_its_old_force_and_the_stall_is_named() {
+    let _one = one_rig_at_a_time();
+    let p = prefix("io-stall");
+    let config = TestConfig::new("io-stall", "");
+    let mut procs = Procs::default();
+    let mut rec = Record::new(&p);
+    let rig = start_rig(&mut procs, &p, Some(config.path()));
+
+    ok(&rec.cranectl(&["move", "0.4", "--prefix", &p]));
+    rec.until_moving();
+    procs.signal(rig.sim, Signal::SIGSTOP);
+    std::thread::sleep(Duration::from_millis(500));
+    procs.signal(rig.sim, Signal::SIGCONT);
+    let resumed_ns = crane_tick::monotonic_ns();
+    rec.until(Duration::from_secs(10), "ticks after the stall", |r| {
+        r.sensors
+            .last()
+            .is_some_and(|s| s.stamp_ns > resumed_ns + 300_000_000)
+    });
+    // The first sample after the stall: its stamp jumped.
+    let i = rec
+        .sensors
+        .windows(2)
+        .position(|w| w[1].stamp_ns - w[0].stamp_ns > 400_000_000)
+        .map(|i| i + 1)
+        .expect("a 500 ms jump in the sensor stamps");
+    let resumed = rec.sensors[i];
+    let next = rec.sensors[i + 1];
+    assert_eq!(
+        next.seq,
+        resumed.seq + 1,
+        "the tick after the stall was recorded"
+    );
+    assert_eq!(
+        next.applied_force_n, 0.0,
+        "tick {} after the stall applied a force from before it",
+        resumed.seq
+    );
+    let trip = rec.trip_after(resumed.seq - 1);
+    assert_eq!(trip.last_reason, Check::SensorStall.code(), "{trip:?}");
+    assert!(trip.last_value >= 400.0, "{trip:?}");
+    let safe = rec.first_safe_tick(resumed.seq - 1);
+    println!(
+        "fault-latency: I/O process stalled 500 ms (SIGSTOP): resumed at tick {}, no force from tick {}, safe state from tick {safe}, supervisor tripped ({:.0} ms between samples) at tick {}",
+        resumed.seq, resumed.seq, trip.last_value, trip.trip_seq
+    );
+    assert!(
+        safe <= resumed.seq + DEAD_MAN_TICKS,
+        "safe from tick {safe}"
+    );
+    rec.until_tick(resumed.seq + 302);
+    assert!(rec.safe_from(safe) >= 300, "it moves nothing until a reset");
+    rec.reset_once_at_rest(&p);
+    alive(&mut procs, &[rig.sim, rig.controller, rig.supervisor]);
+}
+
 /// The supervisor stalled (SIGSTOP) and killed (SIGKILL) mid-move: the I/O process
 /// goes to its safe state within the dead-man limit; a supervisor resumed after a
 /// stall has lost samples and stays tripped; a restarted one starts tripped.

@@ -131,9 +131,9 @@ pub struct Watch {
 impl Watch {
     pub fn new(prefix: &str) -> Watch {
         let (rig, _) = Rig::open(prefix, "test-watch").unwrap();
-        let sensor = rig.sensor().unwrap().subscriber(2048).unwrap();
-        let command = rig.command().unwrap().subscriber(2048).unwrap();
-        let verdict = rig.supervisor().unwrap().subscriber(2048).unwrap();
+        let sensor = rig.sensor().unwrap().observer(2048).unwrap();
+        let command = rig.command().unwrap().observer(2048).unwrap();
+        let verdict = rig.supervisor().unwrap().observer(2048).unwrap();
         Watch {
             _rig: rig,
             sensor,

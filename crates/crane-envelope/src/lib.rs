@@ -6,8 +6,9 @@
 //! checks, in the order they are made (the first that fails names the verdict):
 //!
 //! 1. every measured value is finite;
-//! 2. the sensor samples are fresh: `seq` advances by at most `max_sensor_gap_ticks`
-//!    and the timestamps advance;
+//! 2. the sensor samples are fresh: `seq` never goes back (an I/O restart), advances by
+//!    at most `max_sensor_gap_ticks`, the timestamps advance, and (real time) they are
+//!    at most `max_sensor_interval_ns` apart (an I/O stall);
 //! 3. no hardware stop input is active (e-stop button, limit switch, drive alarm, as
 //!    the I/O process reports them: it has already stopped the crane, the supervisor
 //!    latches the trip so that releasing the button does not re-arm);
@@ -53,6 +54,9 @@ pub struct Limits {
     pub max_force_n: f64,
     /// Largest allowed step of `seq` between two sensor samples (1 = no gap allowed).
     pub max_sensor_gap_ticks: u64,
+    /// Real time: the largest allowed time between two sensor samples' stamps, ns (the
+    /// I/O process stalled); not checked on samples flagged lockstep.
+    pub max_sensor_interval_ns: u64,
     /// Oldest command accepted: the command must answer a tick `k - age` with
     /// `age <= max_command_age_ticks`.
     pub max_command_age_ticks: u64,
@@ -72,6 +76,9 @@ pub struct Observation {
     pub seq: u64,
     /// Its CLOCK_MONOTONIC stamp, ns.
     pub stamp_ns: u64,
+    /// The I/O process runs on the wall clock (not lockstep): the time between stamps
+    /// is checked.
+    pub wall_clock: bool,
     /// Trolley position, m.
     pub x_m: f64,
     /// Trolley velocity, m/s.
@@ -119,6 +126,12 @@ pub enum Check {
     Eq15Position,
     /// `|theta|` beyond the eq. (15) bound (optional check).
     Eq15Swing,
+    /// `seq` went back: the I/O process restarted (the value is the new `seq`, the
+    /// limit the last one before it).
+    SensorRestart,
+    /// Two sensor samples further apart in time than allowed: the I/O process stalled
+    /// (value and limit in ms).
+    SensorStall,
 }
 
 impl Check {
@@ -138,6 +151,8 @@ impl Check {
             Check::HardwareStop => 11,
             Check::Eq15Position => 12,
             Check::Eq15Swing => 13,
+            Check::SensorRestart => 14,
+            Check::SensorStall => 15,
         }
     }
 
@@ -162,15 +177,19 @@ impl Check {
             Check::HardwareStop => "hardware stop input",
             Check::Eq15Position => "eq. (15) position bound",
             Check::Eq15Swing => "eq. (15) swing bound",
+            Check::SensorRestart => "I/O process restarted",
+            Check::SensorStall => "I/O process stalled",
         }
     }
 }
 
 /// Every check.
-pub const ALL: [Check; 13] = [
+pub const ALL: [Check; 15] = [
     Check::NonFinite,
+    Check::SensorRestart,
     Check::SensorGap,
     Check::SensorClock,
+    Check::SensorStall,
     Check::HardwareStop,
     Check::CommandStale,
     Check::Swing,
@@ -273,12 +292,22 @@ impl Envelope {
             return out(Check::NonFinite, i as f64, f64::MAX);
         }
         if let Some((seq, stamp)) = previous {
-            let step = o.seq.wrapping_sub(seq);
+            if o.seq < seq {
+                return out(Check::SensorRestart, o.seq as f64, seq as f64);
+            }
+            let step = o.seq - seq;
             if !(1..=l.max_sensor_gap_ticks).contains(&step) {
                 return out(Check::SensorGap, step as f64, l.max_sensor_gap_ticks as f64);
             }
             if o.stamp_ns <= stamp {
                 return out(Check::SensorClock, o.stamp_ns as f64, stamp as f64);
+            }
+            if o.wall_clock && o.stamp_ns - stamp > l.max_sensor_interval_ns {
+                return out(
+                    Check::SensorStall,
+                    (o.stamp_ns - stamp) as f64 / 1e6,
+                    l.max_sensor_interval_ns as f64 / 1e6,
+                );
             }
         }
         if o.hardware_stop != 0 {

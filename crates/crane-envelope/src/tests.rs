@@ -11,6 +11,7 @@ const LIMITS: Limits = Limits {
     stop_deceleration_m_per_s2: 2.0,
     max_force_n: 30.0,
     max_sensor_gap_ticks: 3,
+    max_sensor_interval_ns: 50_000_000,
     max_command_age_ticks: 3,
 };
 
@@ -18,6 +19,7 @@ fn at_rest(seq: u64) -> Observation {
     Observation {
         seq,
         stamp_ns: 1_000_000 * (seq + 1),
+        wall_clock: true,
         x_m: 0.0,
         v_m_per_s: 0.0,
         theta_rad: 0.0,
@@ -216,6 +218,57 @@ fn freshness_of_the_sensor_samples() {
     assert!(matches!(e.check(&stale_clock), Verdict::Outside(v) if v.check == Check::SensorClock));
 }
 
+/// An I/O process that restarted (seq back to 0) and one that stalled (stamps 680 ms
+/// apart, seq one more) trip with their own reasons; a lockstep run's stamps are not
+/// judged by their spacing.
+#[test]
+fn a_restart_and_a_stall_of_the_io_process_are_named() {
+    let mut e = Envelope::new(LIMITS);
+    e.check(&at_rest(500));
+    let v = match e.check(&at_rest(0)) {
+        Verdict::Outside(v) => v,
+        Verdict::Inside => panic!("a restart passed"),
+    };
+    assert_eq!(
+        (v.check, v.value, v.limit),
+        (Check::SensorRestart, 0.0, 500.0)
+    );
+
+    let mut e = Envelope::new(LIMITS);
+    e.check(&at_rest(10));
+    let resumed = Observation {
+        stamp_ns: at_rest(10).stamp_ns + 680_000_000,
+        ..at_rest(11)
+    };
+    let v = match e.check(&resumed) {
+        Verdict::Outside(v) => v,
+        Verdict::Inside => panic!("a stall passed"),
+    };
+    assert_eq!(
+        (v.check, v.value, v.limit),
+        (Check::SensorStall, 680.0, 50.0)
+    );
+    // 50 ms apart is still allowed.
+    let mut e = Envelope::new(LIMITS);
+    e.check(&at_rest(10));
+    let slow = Observation {
+        stamp_ns: at_rest(10).stamp_ns + 50_000_000,
+        ..at_rest(11)
+    };
+    assert_eq!(e.check(&slow), Verdict::Inside);
+
+    let mut e = Envelope::new(LIMITS);
+    e.check(&Observation {
+        wall_clock: false,
+        ..at_rest(10)
+    });
+    let lockstep = Observation {
+        wall_clock: false,
+        ..resumed
+    };
+    assert_eq!(e.check(&lockstep), Verdict::Inside);
+}
+
 #[test]
 fn codes_round_trip() {
     for c in ALL {
@@ -351,6 +404,7 @@ fn armed(mode: Eq15Mode) -> Latch {
     // the jumps of `seq` below.
     let limits = Limits {
         max_sensor_gap_ticks: 100,
+        max_sensor_interval_ns: u64::MAX,
         ..LIMITS
     };
     let mut latch =

@@ -6,12 +6,12 @@
 //!
 //! | channel | publishers | subscribers | max buffer | history | overflow |
 //! |---|---|---|---|---|---|
-//! | `sensor` | 1 | 8 | 2048 | 0 | overwrite oldest |
-//! | `command` | 1 | 8 | 2048 | 0 | overwrite oldest |
-//! | `supervisor` | 1 | 8 | 2048 | 0 | overwrite oldest |
-//! | `setpoint` | 8 | 8 | 16 | 1 | overwrite oldest |
-//! | `request` | 8 | 8 | 16 | 0 | overwrite oldest |
-//! | `status` | 8 | 8 | 64 | 0 | overwrite oldest |
+//! | `sensor` | 1 | 16 | 2048 | 0 | overwrite oldest |
+//! | `command` | 1 | 16 | 2048 | 0 | overwrite oldest |
+//! | `supervisor` | 1 | 16 | 2048 | 0 | overwrite oldest |
+//! | `setpoint` | 8 | 16 | 16 | 1 | overwrite oldest |
+//! | `request` | 8 | 16 | 16 | 0 | overwrite oldest |
+//! | `status` | 8 | 16 | 64 | 0 | overwrite oldest |
 //!
 //! - **A slow subscriber never stalls the loop**: safe overflow is on everywhere, so a
 //!   publisher writing into a full subscriber buffer overwrites that subscriber's oldest
@@ -26,6 +26,14 @@
 //! - **Buffers of 2048** (2 s at 1 kHz) are the most a subscriber may ask for: the
 //!   logger asks for all of it, to ride out a disk stall; the controller and the
 //!   supervisor ask for 2 and read the newest sample.
+//! - **Slots for the safety chain**: of each channel's 16 subscriber slots,
+//!   [`SAFETY_SLOTS`] are kept for the processes the rig cannot run without (I/O
+//!   process, controller, supervisor, and the `cranectl run` that drives them).
+//!   Observers (loggers, monitors, bridges, `cranectl status`) join with
+//!   [`Channel::observer`], which refuses when only the reserved slots are left
+//!   ([`IpcError::ObserverLimit`]); so a flood of observers never locks a restarted
+//!   supervisor out. (Two observers joining in the same instant could both pass the
+//!   count: the reserve is several slots deep for that.)
 //! - **History 1 on `setpoint`**: a controller restarted mid-run gets the target of a
 //!   still-running `cranectl run` or `cranectl move --hold`.
 //! - The events `sensor-ready` (the I/O process wakes the controller and supervisor)
@@ -86,11 +94,16 @@ pub const SENSOR: ChannelSpec = tick_channel("sensor");
 pub const COMMAND: ChannelSpec = tick_channel("command");
 /// `supervisor`.
 pub const SUPERVISOR: ChannelSpec = tick_channel("supervisor");
+/// Subscriber slots on every channel.
+pub const MAX_SUBSCRIBERS: usize = 16;
+/// Of them, the slots observers may not take.
+pub const SAFETY_SLOTS: usize = 6;
+
 /// `setpoint`.
 pub const SETPOINT: ChannelSpec = ChannelSpec {
     name: "setpoint",
     max_publishers: 8,
-    max_subscribers: 8,
+    max_subscribers: MAX_SUBSCRIBERS,
     max_buffer: 16,
     history: 1,
 };
@@ -98,7 +111,7 @@ pub const SETPOINT: ChannelSpec = ChannelSpec {
 pub const REQUEST: ChannelSpec = ChannelSpec {
     name: "request",
     max_publishers: 8,
-    max_subscribers: 8,
+    max_subscribers: MAX_SUBSCRIBERS,
     max_buffer: 16,
     history: 0,
 };
@@ -106,7 +119,7 @@ pub const REQUEST: ChannelSpec = ChannelSpec {
 pub const STATUS: ChannelSpec = ChannelSpec {
     name: "status",
     max_publishers: 8,
-    max_subscribers: 8,
+    max_subscribers: MAX_SUBSCRIBERS,
     max_buffer: 64,
     history: 0,
 };
@@ -115,7 +128,7 @@ const fn tick_channel(name: &'static str) -> ChannelSpec {
     ChannelSpec {
         name,
         max_publishers: 1,
-        max_subscribers: 8,
+        max_subscribers: MAX_SUBSCRIBERS,
         max_buffer: TICK_BUFFER,
         history: 0,
     }
@@ -173,6 +186,22 @@ pub enum IpcError {
         service: String,
         /// Why.
         reason: String,
+    },
+    /// An observer was refused: only the slots kept for the safety chain are left.
+    #[error(
+        "{service:?} has {connected} subscribers: observers may take {allowed} of its {max} slots (the other {reserved} are kept for the I/O process, controller, supervisor and `cranectl run`); stop a logger, monitor or bridge first"
+    )]
+    ObserverLimit {
+        /// The service name.
+        service: String,
+        /// Subscribers connected now.
+        connected: usize,
+        /// Slots observers may take.
+        allowed: usize,
+        /// All slots.
+        max: usize,
+        /// Slots kept for the safety chain.
+        reserved: usize,
     },
     /// The single publisher of a channel is already taken by a live process.
     #[error(
@@ -257,6 +286,25 @@ impl<T: Debug + Copy + ZeroCopySend + 'static> Channel<T> {
                 service: self.service_name.clone(),
                 reason: format!("{e:?}"),
             })
+    }
+
+    /// A subscriber for an observer (logger, monitor, bridge, status): as
+    /// [`Channel::subscriber`], but refused while no more than [`SAFETY_SLOTS`] slots
+    /// are free, so the safety chain can always join.
+    pub fn observer(&self, buffer: usize) -> Result<Sub<T>, IpcError> {
+        let max = self.spec.max_subscribers;
+        let allowed = max.saturating_sub(SAFETY_SLOTS);
+        let connected = self.subscribers();
+        if connected >= allowed {
+            return Err(IpcError::ObserverLimit {
+                service: self.service_name.clone(),
+                connected,
+                allowed,
+                max,
+                reserved: SAFETY_SLOTS,
+            });
+        }
+        self.subscriber(buffer)
     }
 
     /// Publishers connected now.

@@ -131,3 +131,38 @@ fn processes_on_a_prefix_are_listed_by_name() {
         vec![("crane-sim".to_string(), std::process::id() as i32)]
     );
 }
+
+/// Observers fill their share of a channel's subscriber slots and the next one is
+/// refused with a message naming the limit; the slots kept for the safety chain are
+/// still there (a restarted supervisor joins), and a slot an observer gives up is free
+/// again.
+#[test]
+fn observers_never_take_the_safety_chains_slots() {
+    use crane_ipc::channels::{MAX_SUBSCRIBERS, SAFETY_SLOTS};
+    let (rig, _) = Rig::open(&prefix("slots"), "test").unwrap();
+    let sensor = rig.sensor().unwrap();
+    let controller = sensor.subscriber(2).unwrap();
+    let mut observers: Vec<_> = (1..MAX_SUBSCRIBERS - SAFETY_SLOTS)
+        .map(|_| sensor.observer(16).unwrap())
+        .collect();
+    assert_eq!(sensor.subscribers(), MAX_SUBSCRIBERS - SAFETY_SLOTS);
+    let Err(refused) = sensor.observer(16) else {
+        panic!("an observer beyond the share was let in");
+    };
+    let text = refused.to_string();
+    assert!(matches!(refused, IpcError::ObserverLimit { .. }), "{text}");
+    assert!(
+        text.contains("observers may take 10 of its 16 slots"),
+        "{text}"
+    );
+    // The safety chain: supervisor, I/O process, `cranectl run` and a restarted
+    // supervisor all still join.
+    let chain: Vec<_> = (0..SAFETY_SLOTS)
+        .map(|_| sensor.subscriber(2).unwrap())
+        .collect();
+    assert_eq!(sensor.subscribers(), MAX_SUBSCRIBERS);
+    drop(chain);
+    observers.pop();
+    assert!(sensor.observer(16).is_ok());
+    drop(controller);
+}

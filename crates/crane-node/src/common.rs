@@ -71,6 +71,11 @@ pub struct ProcessReport {
     /// I/O: ticks the output was held in its safe state by the supervisor's verdict
     /// (tripped, missing or stale) or a hardware stop input.
     pub safe: u64,
+    /// I/O: ticks that held zero force because of the wall clock: decided more than
+    /// `runtime.max_tick_lateness_ms` after their deadline, or with a command published
+    /// more than `runtime.max_answer_age_ms` ago (a stalled I/O process resuming).
+    #[serde(default)]
+    pub stale: u64,
     /// Dead processes' iceoryx2 resources removed at start-up.
     pub cleaned_up: u64,
     /// Timing distributions, ns.
@@ -79,7 +84,7 @@ pub struct ProcessReport {
 
 impl ProcessReport {
     /// The report of a loop that is not the I/O process: the I/O-only counters
-    /// (`waiting`, `late`, `rejected`, `safe`) are zero.
+    /// (`waiting`, `late`, `rejected`, `safe`, `stale`) are zero.
     pub fn of_loop(
         process: &str,
         (policy, scheduling): (SchedPolicy, String),
@@ -100,6 +105,7 @@ impl ProcessReport {
             late: 0,
             rejected: 0,
             safe: 0,
+            stale: 0,
             cleaned_up,
             timing,
         }

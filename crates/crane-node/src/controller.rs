@@ -95,8 +95,23 @@ pub fn run_controller(config: &Config, shutdown: &Shutdown) -> Result<ProcessRep
         let mut newest: Option<SensorSample> = None;
         drain("sensor", &sensor_sub, |s| newest = Some(s))?;
         let Some(sample) = newest else { continue };
-        if last.is_some_and(|l| sample.seq <= l.seq) {
-            continue; // poll mode: no new sample this period
+        if let Some(l) = last
+            && sample.seq <= l.seq
+        {
+            if sample.seq < l.seq && sample.stamp_ns > l.stamp_ns {
+                // The I/O process restarted (its seq began again): a new plant lifetime,
+                // which the law starts afresh.
+                tracing::warn!(
+                    from = l.seq,
+                    to = sample.seq,
+                    "the I/O process restarted: the law starts afresh"
+                );
+                law.reset();
+                last = None;
+                hold_at = None;
+            } else {
+                continue; // poll mode: no new sample this period
+            }
         }
         if let Some(l) = &last {
             lost += sample.seq - l.seq - 1;

@@ -6,15 +6,12 @@
 //! 2. read the device, publish `sensor[k]`, notify `sensor-ready`;
 //! 3. wait for `command[k]` and `supervisor[k]`: real time until `t_k + command_budget`,
 //!    lockstep until both come (or `lockstep_timeout`);
-//! 4. the fail-safe rules (docs/safety.md), in this order:
-//!    - a hardware stop input in this tick's reading (e-stop, limit switch, drive
-//!      alarm) puts the output into its safe state in this same tick, whatever any
-//!      other process says;
-//!    - so does a supervisor verdict that is tripped, missing, or older than
-//!      `verdict_staleness_ticks` (the dead-man);
-//!    - otherwise the newest command is applied if it answers one of the last
-//!      `staleness_ticks` ticks and its force is finite and within the limit
-//!      ([`CommandGate`]); if not, zero force, and the miss is counted;
+//! 4. the fail-safe rules (docs/safety.md), one pure decision ([`FailSafe::decide`]) of
+//!    the tick, the clock as the force is about to be applied, the hardware inputs and
+//!    the newest verdict and command: a hardware stop or a verdict that is not a recent
+//!    "armed" puts the output into its safe state in this same tick; a tick decided too
+//!    late, or a command that is not recent (in ticks and on the wall clock) or not a
+//!    finite force within the limit, holds zero force; the loop counts what it says;
 //! 5. handle operator requests (stop, report).
 //!
 //! The safe state is zero force, and on the device [`IoDevice::safe_state`] (the board
@@ -27,7 +24,7 @@ use crate::common::{
     status_sample,
 };
 use crate::device::IoDevice;
-use crate::gate::CommandGate;
+use crate::failsafe::{Clock, CommandSeen, FailSafe, HeldZeroBecause, TickInputs, VerdictSeen};
 use crane_config::Config;
 use crane_ipc::{
     CommandSample, RequestSample, SensorSample, SupervisorSample, drain, notify, send,
@@ -93,8 +90,13 @@ fn io_loop<D: IoDevice>(
     let request_sub = rig.request()?.subscriber(16)?;
     let status_pub = rig.status()?.publisher(&rig)?;
 
-    let gate = CommandGate::new(rt.staleness_ticks, config.control.max_force_n);
-    let verdict_staleness = u64::from(rt.verdict_staleness_ticks);
+    let rule = FailSafe::new(
+        rt.staleness_ticks,
+        rt.verdict_staleness_ticks,
+        u64::from(rt.max_answer_age_ms) * 1_000_000,
+        u64::from(rt.max_tick_lateness_ms) * 1_000_000,
+        config.control.max_force_n,
+    );
     let period_ns = (config.control.period_s * 1e9).round() as u64;
     let budget_ns = u64::from(rt.command_budget_us) * 1000;
     let lockstep_timeout = Duration::from_millis(u64::from(rt.lockstep_timeout_ms));
@@ -227,12 +229,27 @@ fn io_loop<D: IoDevice>(
         }
         let work_start = monotonic_ns();
 
-        // 4. The fail-safe rules.
-        let armed = verdict.is_some_and(|v| {
-            v.state == supervisor_state::ARMED && v.seq <= k && k - v.seq < verdict_staleness
+        // 4. The fail-safe rules, decided as the force is about to be applied (a stall
+        // anywhere in this tick makes it late).
+        let decision = rule.decide(&TickInputs {
+            tick: k,
+            clock: (!lockstep).then(|| Clock {
+                deadline_ns,
+                now_ns: monotonic_ns(),
+            }),
+            hardware_stop: reading.flags & sensor_flags::HARDWARE_STOP != 0,
+            verdict: verdict.map(|v| VerdictSeen {
+                seq: v.seq,
+                stamp_ns: v.stamp_ns,
+                armed: v.state == supervisor_state::ARMED,
+            }),
+            command: newest.map(|c| CommandSeen {
+                seq: c.seq,
+                stamp_ns: c.stamp_ns,
+                force_n: c.force_n,
+            }),
         });
-        let hardware_stop = reading.flags & sensor_flags::HARDWARE_STOP != 0;
-        let safe = hardware_stop || !armed;
+        let safe = decision.safe.is_some();
         if safe != l.safe {
             if safe {
                 device.safe_state()
@@ -245,7 +262,6 @@ fn io_loop<D: IoDevice>(
         if safe {
             l.safe_ticks += 1;
         }
-        let decision = gate.choose(k, newest.map(|c| (c.seq, c.force_n)));
         if let Some(c) = newest
             && c.seq == k
         {
@@ -253,10 +269,12 @@ fn io_loop<D: IoDevice>(
                 .latency
                 .record_ns(c.stamp_ns.saturating_sub(c.sensor_stamp_ns));
         }
-        if decision.rejected {
-            l.rejected += 1;
+        match decision.held_zero {
+            Some(HeldZeroBecause::Rejected) => l.rejected += 1,
+            Some(HeldZeroBecause::LateTick | HeldZeroBecause::CommandStaleTime) => l.stale += 1,
+            _ => {}
         }
-        if decision.fresh {
+        if decision.fresh() {
             if newest.is_some_and(|c| c.seq != k) {
                 l.late += 1;
             }
@@ -268,14 +286,14 @@ fn io_loop<D: IoDevice>(
         } else {
             l.waiting += 1;
         }
-        l.held_zero = !decision.fresh;
-        let force_n = if safe { 0.0 } else { decision.force_n };
+        l.held_zero = !decision.fresh();
+        let force_n = decision.force_n;
         device
             .apply(force_n)
             .map_err(|e| NodeError::Device(e.to_string()))?;
         l.last_force_n = force_n;
         l.last_command_seq = match newest {
-            Some(c) if decision.fresh && !safe => c.seq,
+            Some(c) if decision.fresh() && !safe => c.seq,
             _ => crane_ipc::NO_COMMAND,
         };
 
@@ -344,6 +362,7 @@ struct Loop {
     waiting: u64,
     late: u64,
     rejected: u64,
+    stale: u64,
     connected: bool,
     held_zero: bool,
     safe: bool,
@@ -362,6 +381,7 @@ impl Default for Loop {
             waiting: 0,
             late: 0,
             rejected: 0,
+            stale: 0,
             connected: false,
             held_zero: false,
             // The device starts in its safe state: the first armed verdict enables it.
@@ -392,6 +412,7 @@ fn report(
         late: l.late,
         rejected: l.rejected,
         safe: l.safe_ticks,
+        stale: l.stale,
         cleaned_up,
         timing: stats.summary(),
     }

@@ -13,6 +13,7 @@
 pub mod common;
 pub mod controller;
 pub mod device;
+pub mod failsafe;
 pub mod gate;
 pub mod gts;
 pub mod io;

@@ -186,6 +186,7 @@ fn observation(s: &SensorSample, command: Option<(u64, f64)>) -> Observation {
     Observation {
         seq: s.seq,
         stamp_ns: s.stamp_ns,
+        wall_clock: s.flags & sensor_flags::LOCKSTEP == 0,
         x_m: s.x_m,
         v_m_per_s: s.v_m_per_s,
         theta_rad: s.theta_rad,

@@ -138,10 +138,10 @@ struct CommandView {
 pub fn status(args: &StatusArgs) -> Result<(), Failure> {
     let prefix = prefix(&args.rig)?;
     let (rig, _) = Rig::open(&prefix, "cranectl-status").map_err(ipc)?;
-    let sensor_sub = rig.sensor().map_err(ipc)?.subscriber(4).map_err(ipc)?;
-    let command_sub = rig.command().map_err(ipc)?.subscriber(4).map_err(ipc)?;
-    let verdict_sub = rig.supervisor().map_err(ipc)?.subscriber(4).map_err(ipc)?;
-    let status_sub = rig.status().map_err(ipc)?.subscriber(64).map_err(ipc)?;
+    let sensor_sub = rig.sensor().map_err(ipc)?.observer(4).map_err(ipc)?;
+    let command_sub = rig.command().map_err(ipc)?.observer(4).map_err(ipc)?;
+    let verdict_sub = rig.supervisor().map_err(ipc)?.observer(4).map_err(ipc)?;
+    let status_sub = rig.status().map_err(ipc)?.observer(64).map_err(ipc)?;
     let request_pub = rig.request().map_err(ipc)?.publisher(&rig).map_err(ipc)?;
     send(
         "request",

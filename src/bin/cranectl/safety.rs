@@ -137,6 +137,12 @@ fn check_text(check: Check, value: f64, limit: f64) -> String {
         }
         Check::SensorGap => format!("{name}: seq stepped by {value}, limit {limit}"),
         Check::SensorClock => format!("{name}: stamp {value} ns not after {limit} ns"),
+        Check::SensorRestart => {
+            format!("{name}: seq went back to {value} after {limit} (a new plant lifetime)")
+        }
+        Check::SensorStall => {
+            format!("{name}: {value:.1} ms between two sensor samples, limit {limit:.0} ms")
+        }
     }
 }
 
