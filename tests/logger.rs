@@ -333,3 +333,359 @@ fn the_logger_refuses_to_start_on_a_full_disk() {
     );
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// The run file of run id `id` in `dir`, if there is one yet.
+fn find_file(dir: &Path, id: &str) -> Option<PathBuf> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.to_str().unwrap().ends_with(&format!("-{id}.cranerun")))
+}
+
+/// The run file of run id `id` in `dir`.
+fn file_of(dir: &Path, id: &str) -> PathBuf {
+    find_file(dir, id).unwrap_or_else(|| panic!("no run file of {id} in {}", dir.display()))
+}
+
+/// Wait until the logger of run id `id` has written `n` sensor records.
+fn wait_for_records(dir: &Path, id: &str, n: usize) {
+    assert!(
+        until(Duration::from_secs(20), || find_file(dir, id).is_some_and(
+            |f| {
+                // A file just created may not have its header yet.
+                crane_runfile::read(&std::fs::read(f).unwrap())
+                    .is_ok_and(|r| r.channel(crane_node::record::channel::SENSOR).count() >= n)
+            }
+        )),
+        "the logger of {id} did not write {n} sensor records within 20 s"
+    );
+}
+
+/// The sensor samples of a run file, in file order.
+fn sensors_in(file: &Path) -> Vec<crane_ipc::SensorSample> {
+    let run = crane_runfile::read(&std::fs::read(file).unwrap()).unwrap();
+    run.channel(crane_node::record::channel::SENSOR)
+        .map(|r| crane_node::record::decode(&r.payload).unwrap())
+        .collect()
+}
+
+/// What a SIGKILLed logger loses: the records it received but had not yet handed to the
+/// OS (the page cache survives the process). Measured as the time from the newest
+/// sensor sample in its file to the kill, over five kills at different phases of its
+/// drain cycle: the logger writes every 10 ms batch straight through, so the loss is
+/// about one drain period (docs/run-file.md, "The logger"); with a batch written only
+/// every 100 ms it was up to 110 ms, 55 ms in the median.
+#[test]
+fn a_killed_logger_loses_at_most_about_one_drain_period() {
+    let _one = one_rig_at_a_time();
+    let p = prefix("kill-loss");
+    let dir = run_dir("kill-loss");
+    let mut procs = Procs::default();
+    start_rig(&mut procs, &p, None);
+    let mut lost_ms = Vec::new();
+    for k in 0..5u64 {
+        let id = format!("kill{k}");
+        let logger = procs.start(
+            "crane-logger",
+            LOGGER,
+            &[
+                "--prefix",
+                &p,
+                "--dir",
+                dir.to_str().unwrap(),
+                "--run-id",
+                &id,
+            ],
+        );
+        // Recording for a while, killed at a different phase of its cycle each time.
+        wait_for_records(&dir, &id, 500);
+        std::thread::sleep(Duration::from_millis(300 + 23 * k));
+        let kill_ns = crane_tick::monotonic_ns();
+        procs.signal(logger, nix::sys::signal::Signal::SIGKILL);
+        let _ = procs.child(logger).wait();
+        let sensors = sensors_in(&file_of(&dir, &id));
+        assert!(
+            sensors.len() > 500,
+            "{id}: {} sensor records",
+            sensors.len()
+        );
+        let newest = sensors.last().unwrap().stamp_ns;
+        lost_ms.push(kill_ns.saturating_sub(newest) as f64 * 1e-6);
+    }
+    eprintln!("a SIGKILLed logger lost the last {lost_ms:.1?} ms of sensor records");
+    let mut sorted = lost_ms.clone();
+    sorted.sort_by(f64::total_cmp);
+    assert!(
+        sorted[2] < 25.0,
+        "median loss {} ms: {lost_ms:?}",
+        sorted[2]
+    );
+    assert!(
+        sorted[4] < 60.0,
+        "largest loss {} ms: {lost_ms:?}",
+        sorted[4]
+    );
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// The JSON line a logger prints when it stops (SIGTERM), and its exit code.
+fn stop_logger(procs: &mut Procs, i: usize) -> Value {
+    procs.signal(i, nix::sys::signal::Signal::SIGTERM);
+    let (_, child) = procs.0.remove(i);
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_str(String::from_utf8_lossy(&out.stdout).trim()).unwrap()
+}
+
+/// The records of `channel` in a `report --json` or the logger's counts.
+fn count(report: &Value, channel: &str) -> u64 {
+    report["records"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r[0] == channel)
+        .unwrap()[1]
+        .as_u64()
+        .unwrap()
+}
+
+/// A record with nothing to replay (the I/O process ran, no controller answered it):
+/// `replay` says so and fails with exit code 2, where it used to print "identical to
+/// the record, bit for bit" and succeed.
+#[test]
+fn replay_of_a_record_without_commands_fails() {
+    let _one = one_rig_at_a_time();
+    let p = prefix("no-commands");
+    let dir = run_dir("no-commands");
+    let mut procs = Procs::default();
+    let logger = procs.start(
+        "crane-logger",
+        LOGGER,
+        &[
+            "--prefix",
+            &p,
+            "--dir",
+            dir.to_str().unwrap(),
+            "--run-id",
+            "alone",
+        ],
+    );
+    procs.start("crane-sim", SIM, &["--prefix", &p]);
+    wait_for_records(&dir, "alone", 300);
+    let log = stop_logger(&mut procs, logger);
+    assert_eq!(log["records"]["command"], 0, "{log}");
+    let file = file_of(&dir, "alone");
+    let out = cranectl(&["replay", file.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("nothing to replay: the record has no command records"),
+        "{err}"
+    );
+    assert!(String::from_utf8_lossy(&out.stdout).is_empty());
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// Free space falling below `logger.min_free_mib` mid-run: the logger closes the file
+/// properly (the end record says why), writes nothing more, and its report counts the
+/// records written (those in the file) apart from those dropped.
+#[test]
+fn a_logger_short_of_disk_space_closes_the_file_and_counts_the_drops() {
+    let _one = one_rig_at_a_time();
+    let p = prefix("space");
+    let dir = run_dir("space");
+    let free_mib = || {
+        let s = nix::sys::statvfs::statvfs(&dir).unwrap();
+        s.blocks_available() as u64 * s.fragment_size() as u64 / (1024 * 1024)
+    };
+    // A minimum 150 MiB below what is free now; then 300 MiB are filled.
+    let minimum = free_mib().saturating_sub(150);
+    assert!(
+        minimum > 0,
+        "{} MiB free: too little for this test",
+        free_mib()
+    );
+    let config = dir.join("space.toml");
+    std::fs::write(&config, format!("[logger]\nmin_free_mib = {minimum}\n")).unwrap();
+    let mut procs = Procs::default();
+    let logger = procs.start(
+        "crane-logger",
+        LOGGER,
+        &[
+            "--config",
+            config.to_str().unwrap(),
+            "--prefix",
+            &p,
+            "--dir",
+            dir.to_str().unwrap(),
+            "--run-id",
+            "space",
+        ],
+    );
+    start_rig(&mut procs, &p, None);
+    wait_for_records(&dir, "space", 500);
+    let filler = dir.join("filler");
+    {
+        use std::io::Write;
+        let mut f = std::fs::File::create(&filler).unwrap();
+        let chunk = vec![0x5au8; 4 << 20];
+        for _ in 0..75 {
+            f.write_all(&chunk).unwrap();
+        }
+        f.sync_all().unwrap();
+    }
+    let file = file_of(&dir, "space");
+    let closed = || {
+        crane_runfile::read(&std::fs::read(&file).unwrap())
+            .unwrap()
+            .footer
+            .is_some()
+    };
+    let was_closed = until(Duration::from_secs(10), closed);
+    let _ = std::fs::remove_file(&filler);
+    assert!(was_closed, "no end record after the disk filled");
+    let size = std::fs::metadata(&file).unwrap().len();
+    std::thread::sleep(Duration::from_millis(500)); // records that are dropped
+    let log = stop_logger(&mut procs, logger);
+    assert_eq!(
+        std::fs::metadata(&file).unwrap().len(),
+        size,
+        "written after closing"
+    );
+
+    let note = log["end_note"].as_str().unwrap();
+    assert!(
+        note.starts_with("writing stopped: only")
+            && note.ends_with(&format!("MiB free, logger.min_free_mib = {minimum}")),
+        "{log}"
+    );
+    let written = log["records"]["sensor"].as_u64().unwrap();
+    let received = log["received"]["sensor"].as_u64().unwrap();
+    let dropped = log["dropped_records"]["sensor"].as_u64().unwrap();
+    assert!(dropped >= 400, "half a second of ticks at least: {log}");
+    assert_eq!(written + dropped, received, "{log}");
+    assert!(log["dropped"].as_u64().unwrap() >= dropped, "{log}");
+
+    let rep: Value = serde_json::from_str(&ok(&cranectl(&[
+        "report",
+        file.to_str().unwrap(),
+        "--json",
+    ])))
+    .unwrap();
+    assert_eq!(rep["closed"], true, "{rep}");
+    assert_eq!(rep["end_note"], note, "{rep}");
+    assert_eq!(
+        count(&rep, "sensor"),
+        written,
+        "the file holds what was written"
+    );
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// The I/O process restarted mid-run (killed, and started again with its controller
+/// and supervisor, as systemd does): the logger keeps one file, in which the sensor seq
+/// starts again; `report` splits it into the two lifetimes and scores each on its own
+/// (two moves, to two targets; no "trip at tick 0" from the second lifetime's start-up
+/// latch), and `replay` reproduces each from a fresh controller.
+#[test]
+fn report_scores_each_lifetime_of_a_restarted_io_process_on_its_own() {
+    let _one = one_rig_at_a_time();
+    let p = prefix("io-restart");
+    let dir = run_dir("io-restart");
+    let mut procs = Procs::default();
+    let logger = procs.start(
+        "crane-logger",
+        LOGGER,
+        &[
+            "--prefix",
+            &p,
+            "--dir",
+            dir.to_str().unwrap(),
+            "--run-id",
+            "restart",
+        ],
+    );
+    let watch = Watch::new(&p);
+    let first = start_rig(&mut procs, &p, None);
+    ok(&cranectl(&["move", "0.3", "--prefix", &p]));
+    let mut sensors = Vec::new();
+    assert!(until(Duration::from_secs(20), || {
+        sensors.extend(watch.sensors());
+        sensors.len() > 4000
+    }));
+    procs.signal(first.sim, nix::sys::signal::Signal::SIGKILL);
+    let _ = procs.child(first.sim).wait();
+    for i in [first.supervisor, first.controller] {
+        procs.signal(i, nix::sys::signal::Signal::SIGTERM);
+        let _ = procs.child(i).wait();
+    }
+    let _ = watch.sensors(); // the first lifetime's last samples
+    start_rig(&mut procs, &p, None);
+    ok(&cranectl(&["move", "0.2", "--prefix", &p]));
+    // Four seconds of the second lifetime (the watch may lose samples while the rig
+    // starts; the newest tick tells).
+    assert!(until(Duration::from_secs(20), || {
+        watch.sensors().last().is_some_and(|s| s.seq > 4000)
+    }));
+    let log = stop_logger(&mut procs, logger);
+    assert_eq!(log["restarts"]["sensor"], 1, "{log}");
+
+    let file = file_of(&dir, "restart");
+    let rep: Value = serde_json::from_str(&ok(&cranectl(&[
+        "report",
+        file.to_str().unwrap(),
+        "--json",
+    ])))
+    .unwrap();
+    assert_eq!(rep["io_restarts"], 1, "{rep}");
+    let lives = rep["lifetimes"].as_array().unwrap();
+    assert_eq!(lives.len(), 2, "{rep}");
+    assert!(
+        rep.get("transport_time_s").is_none(),
+        "no single score for two lifetimes"
+    );
+    for (life, target) in lives.iter().zip([0.3, 0.2]) {
+        assert_eq!(life["target_m"], target, "{life}");
+        assert!(life["transport_time_s"].as_f64().is_some(), "{life}");
+        assert!(life["sensor_records"].as_u64().unwrap() > 3000, "{life}");
+    }
+    assert_eq!(lives[0]["first_tick"], 0, "{rep}");
+    assert!(lives[1]["first_tick"].as_u64().unwrap() < 100, "{rep}");
+    assert!(
+        lives[1]["offset"].as_u64().unwrap() > lives[0]["offset"].as_u64().unwrap(),
+        "{rep}"
+    );
+    assert_eq!(lives[1]["trips"], serde_json::json!([]), "{rep}");
+
+    let text = ok(&cranectl(&["report", file.to_str().unwrap()]));
+    assert!(
+        text.contains("the I/O process restarted 1 time in this file")
+            && text.contains("lifetime 1 of 2: ticks 0 to")
+            && text.contains("lifetime 2 of 2: ticks"),
+        "{text}"
+    );
+    assert!(!text.contains("trip at tick 0:"), "{text}");
+    let figs = dir.join("figs");
+    ok(&cranectl(&[
+        "report",
+        file.to_str().unwrap(),
+        "--plot",
+        figs.to_str().unwrap(),
+    ]));
+    for n in [1, 2] {
+        let png = figs.join(format!("run-restart-lifetime-{n}.png"));
+        assert!(png.exists(), "{}", png.display());
+    }
+
+    let replay = ok(&cranectl(&["replay", file.to_str().unwrap()]));
+    assert!(
+        replay.contains("identical to the record, bit for bit (2 lifetimes"),
+        "{replay}"
+    );
+    let _ = std::fs::remove_dir_all(dir);
+}

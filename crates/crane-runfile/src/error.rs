@@ -1,6 +1,6 @@
 //! The errors of writing and reading run files.
 
-use crate::format::MAGIC;
+use crate::format::{GapRecord, MAGIC};
 
 /// What stopped the reading of the records before the end of the file.
 ///
@@ -54,6 +54,67 @@ impl ReadProblem {
         match self {
             ReadProblem::Truncated { whole_records, .. }
             | ReadProblem::Corrupt { whole_records, .. } => *whole_records,
+        }
+    }
+}
+
+/// A gap record whose frame is whole and correct, but whose range cannot be true: it is
+/// damage (a writer's bug, or bytes changed together with their checksum), and its
+/// samples are not counted as lost. `RunFile::check_gaps` finds them; the rules are in
+/// `docs/run-file.md` ("Implausible gap records").
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ImplausibleGap {
+    /// The gap ends at or after the `seq` of its channel's next record: the writer puts a
+    /// gap just before the record whose `seq` revealed it, so the gap ends before it.
+    #[error(
+        "implausible gap record at byte offset {offset}: channel {} samples {} to {} lost, \
+         but the channel's next record (at byte offset {next_offset}) has seq {next_seq}, \
+         and a gap ends before the record after it; not counted",
+        gap.channel, gap.from_seq, gap.to_seq
+    )]
+    PastNextRecord {
+        /// Byte offset of the gap frame in the file.
+        offset: u64,
+        /// The gap as recorded.
+        gap: GapRecord,
+        /// Byte offset of the channel's next record.
+        next_offset: u64,
+        /// That record's `seq`.
+        next_seq: u64,
+    },
+    /// The gap reaches a `seq` its channel cannot have reached by the end of the run:
+    /// more samples than the run could have had.
+    #[error(
+        "implausible gap record at byte offset {offset}: channel {} samples {} to {} ({} \
+         samples) lost, more than the run could have had: by the end of the run its \
+         channel can have reached seq {most} at most; not counted",
+        gap.channel, gap.from_seq, gap.to_seq, gap.lost()
+    )]
+    BeyondRun {
+        /// Byte offset of the gap frame in the file.
+        offset: u64,
+        /// The gap as recorded.
+        gap: GapRecord,
+        /// The largest `seq` the channel can have reached by the end of the run.
+        most: u64,
+    },
+}
+
+impl ImplausibleGap {
+    /// Byte offset of the gap frame in the file.
+    pub fn offset(&self) -> u64 {
+        match self {
+            ImplausibleGap::PastNextRecord { offset, .. }
+            | ImplausibleGap::BeyondRun { offset, .. } => *offset,
+        }
+    }
+
+    /// The gap as recorded.
+    pub fn gap(&self) -> &GapRecord {
+        match self {
+            ImplausibleGap::PastNextRecord { gap, .. } | ImplausibleGap::BeyondRun { gap, .. } => {
+                gap
+            }
         }
     }
 }

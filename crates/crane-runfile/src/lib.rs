@@ -26,7 +26,10 @@
 //! Reading: [`read`] parses a whole file from its bytes into a [`RunFile`]. Damage after
 //! the header never makes it fail: every whole record before the damage is kept and the
 //! damage is described in [`RunFile::problem`]. [`Frames`] is the streaming form of the
-//! same reader, for callers that do not want the records copied.
+//! same reader, for callers that do not want the records copied. A gap record can be
+//! whole and correct and still claim samples that cannot have existed (e.g. `0` to
+//! `u64::MAX`): [`RunFile::check_gaps`], given where the payloads keep their sequence
+//! numbers, sets those apart as damage ([`ImplausibleGap`]).
 //!
 //! ```
 //! use crane_runfile::{ChannelInfo, Footer, GapRecord, Header, Writer, FORMAT_VERSION};
@@ -58,7 +61,7 @@
 //! let run = crane_runfile::read(&bytes)?;
 //! assert_eq!(run.header, header);
 //! assert_eq!(run.channel(0).count(), 2);
-//! assert_eq!(run.gaps.len(), 1);
+//! assert_eq!(run.gaps[0].record, GapRecord { channel: 0, from_seq: 1, to_seq: 3 });
 //! assert_eq!(run.footer, Some(footer));
 //! assert!(run.problem.is_none());
 //! # Ok::<(), crane_runfile::RunFileError>(())
@@ -69,11 +72,11 @@ mod format;
 mod read;
 mod write;
 
-pub use error::{ReadProblem, RunFileError};
+pub use error::{ImplausibleGap, ReadProblem, RunFileError};
 pub use format::{
     ChannelInfo, END_CHANNEL, FORMAT_VERSION, FRAME_OVERHEAD, FRAME_SYNC, Footer, GAP_CHANNEL,
     GAP_RECORD_LEN, GapRecord, Header, MAGIC, PREAMBLE_FIXED_LEN, RESERVED_CHANNELS, encode_footer,
     encode_frame, encode_gap, encode_preamble, frame_len,
 };
-pub use read::{Frame, Frames, Record, RunFile, read, read_preamble};
+pub use read::{Frame, Frames, Gap, GapBounds, Record, RunFile, Sequenced, read, read_preamble};
 pub use write::Writer;

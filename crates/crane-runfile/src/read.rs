@@ -1,6 +1,8 @@
 //! Reading: the preamble, the streaming frame reader, and the whole-file reader.
 
-use crate::error::{ReadProblem, RunFileError};
+use std::collections::BTreeMap;
+
+use crate::error::{ImplausibleGap, ReadProblem, RunFileError};
 use crate::format::{
     ChannelInfo, END_CHANNEL, FORMAT_VERSION, FRAME_OVERHEAD, FRAME_SYNC, Footer, GAP_CHANNEL,
     GAP_RECORD_LEN, GapRecord, Header, MAGIC, PREAMBLE_FIXED_LEN, RESERVED_CHANNELS,
@@ -17,6 +19,42 @@ pub struct Record {
     pub payload: Vec<u8>,
 }
 
+/// One gap record read back, with its place in the file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Gap {
+    /// Byte offset of its frame in the file.
+    pub offset: u64,
+    /// The lost samples.
+    pub record: GapRecord,
+}
+
+/// A record's place in its channel's numbering, for checking gap records
+/// ([`RunFile::check_gaps`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Sequenced {
+    /// The record's sequence number in its channel.
+    pub seq: u64,
+    /// The time the record stands for, ns, on the clock of [`GapBounds::end_ns`]; its
+    /// channel's `seq` advances by at most one per [`GapBounds::min_tick_ns`] of it.
+    pub at_ns: u64,
+}
+
+/// What bounds the gap records of a run: how its records are numbered, and how fast the
+/// numbers can grow ([`RunFile::check_gaps`]; the format itself does not know where a
+/// payload keeps its sequence number).
+#[derive(Debug, Clone, Copy)]
+pub struct GapBounds<F> {
+    /// A record's sequence number and time; `None` for records of channels that are not
+    /// numbered.
+    pub seq_of: F,
+    /// The latest time any sample of the run can have, ns (e.g. the end of the run plus
+    /// a margin).
+    pub end_ns: u64,
+    /// The shortest time between two consecutive sequence numbers of a channel, ns; 0
+    /// checks gaps against the neighbouring records only.
+    pub min_tick_ns: u64,
+}
+
 /// A whole run file, read back.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunFile {
@@ -24,8 +62,13 @@ pub struct RunFile {
     pub header: Header,
     /// The channel records, in file order.
     pub records: Vec<Record>,
-    /// The gap records, in file order.
-    pub gaps: Vec<GapRecord>,
+    /// The gap records, in file order (those [`RunFile::check_gaps`] found implausible
+    /// are moved to `implausible_gaps`).
+    pub gaps: Vec<Gap>,
+    /// Gap records whose frames are whole and correct but whose ranges cannot be true,
+    /// in file order: damage, not counted as lost samples. Empty until
+    /// [`RunFile::check_gaps`] runs.
+    pub implausible_gaps: Vec<ImplausibleGap>,
     /// The footer; `None` if the file was not closed (a crash, or still being written) or
     /// its end record is damaged.
     pub footer: Option<Footer>,
@@ -68,11 +111,95 @@ impl RunFile {
                 let lost = self
                     .gaps
                     .iter()
-                    .filter(|g| g.channel == c.id)
-                    .fold(0u64, |sum, g| sum.saturating_add(g.lost()));
+                    .filter(|g| g.record.channel == c.id)
+                    .fold(0u64, |sum, g| sum.saturating_add(g.record.lost()));
                 (c.id, lost)
             })
             .collect()
+    }
+
+    /// Moves the gap records whose ranges cannot be true from `gaps` to
+    /// `implausible_gaps`, and returns how many it moved. A gap of channel `c` is
+    /// implausible when
+    ///
+    /// - it ends at or after the `seq` of `c`'s next record in the file (a gap is
+    ///   written just before the record whose `seq` revealed it, so it ends before that
+    ///   `seq`, and no more samples can be missing before a record than its `seq`); or
+    /// - with `min_tick_ns > 0`, it ends beyond the `seq` that `c` can have reached by
+    ///   `end_ns`: the `seq` of `c`'s record before the gap plus one per `min_tick_ns`
+    ///   from that record's time to `end_ns`, plus one; without a record before it, one
+    ///   per `min_tick_ns` from 0 to `end_ns` (the numbering starts at 0, at a time of 0
+    ///   or later).
+    ///
+    /// A backwards range is not checked here: it makes its frame corrupt when reading.
+    pub fn check_gaps<F>(&mut self, bounds: &GapBounds<F>) -> usize
+    where
+        F: Fn(&Record) -> Option<Sequenced>,
+    {
+        // The neighbours of each gap on its channel: the record before it (forward
+        // pass) and the record after it (backward pass).
+        let mut before: Vec<Option<Sequenced>> = Vec::with_capacity(self.gaps.len());
+        let mut last: BTreeMap<u16, Sequenced> = BTreeMap::new();
+        let mut records = self.records.iter().peekable();
+        for g in &self.gaps {
+            while let Some(r) = records.next_if(|r| r.offset < g.offset) {
+                if let Some(s) = (bounds.seq_of)(r) {
+                    last.insert(r.channel, s);
+                }
+            }
+            before.push(last.get(&g.record.channel).copied());
+        }
+        let mut after: Vec<Option<(u64, Sequenced)>> = vec![None; self.gaps.len()];
+        let mut next: BTreeMap<u16, (u64, Sequenced)> = BTreeMap::new();
+        let mut records = self.records.iter().rev().peekable();
+        for (i, g) in self.gaps.iter().enumerate().rev() {
+            while let Some(r) = records.next_if(|r| r.offset > g.offset) {
+                if let Some(s) = (bounds.seq_of)(r) {
+                    next.insert(r.channel, (r.offset, s));
+                }
+            }
+            after[i] = next.get(&g.record.channel).copied();
+        }
+        let mut kept = Vec::with_capacity(self.gaps.len());
+        let mut moved = 0;
+        for ((g, before), after) in self.gaps.drain(..).zip(before).zip(after) {
+            let damage = match after {
+                Some((next_offset, n)) if g.record.to_seq >= n.seq => {
+                    Some(ImplausibleGap::PastNextRecord {
+                        offset: g.offset,
+                        gap: g.record,
+                        next_offset,
+                        next_seq: n.seq,
+                    })
+                }
+                _ if bounds.min_tick_ns > 0 => {
+                    let most = match before {
+                        Some(b) => b
+                            .seq
+                            .saturating_add(
+                                bounds.end_ns.saturating_sub(b.at_ns) / bounds.min_tick_ns,
+                            )
+                            .saturating_add(1),
+                        None => bounds.end_ns / bounds.min_tick_ns,
+                    };
+                    (g.record.to_seq > most).then_some(ImplausibleGap::BeyondRun {
+                        offset: g.offset,
+                        gap: g.record,
+                        most,
+                    })
+                }
+                _ => None,
+            };
+            match damage {
+                Some(d) => {
+                    self.implausible_gaps.push(d);
+                    moved += 1;
+                }
+                None => kept.push(g),
+            }
+        }
+        self.gaps = kept;
+        moved
     }
 }
 
@@ -363,6 +490,7 @@ pub fn read(bytes: &[u8]) -> Result<RunFile, RunFileError> {
     let mut run = RunFile {
         records: Vec::new(),
         gaps: Vec::new(),
+        implausible_gaps: Vec::new(),
         footer: None,
         problem: None,
         header,
@@ -378,7 +506,10 @@ pub fn read(bytes: &[u8]) -> Result<RunFile, RunFileError> {
                 offset,
                 payload: payload.to_vec(),
             }),
-            Ok(Frame::Gap { gap, .. }) => run.gaps.push(gap),
+            Ok(Frame::Gap { offset, gap }) => run.gaps.push(Gap {
+                offset,
+                record: gap,
+            }),
             Ok(Frame::End { footer, .. }) => run.footer = Some(footer),
             Err(problem) => run.problem = Some(problem),
         }

@@ -1,9 +1,9 @@
 //! Round trip, truncation, corruption and writer checks of the run-file format.
 
 use crane_runfile::{
-    ChannelInfo, END_CHANNEL, FORMAT_VERSION, FRAME_SYNC, Footer, GAP_CHANNEL, GapRecord, Header,
-    MAGIC, ReadProblem, Record, RunFileError, Writer, encode_footer, encode_frame, encode_gap,
-    encode_preamble, frame_len, read,
+    ChannelInfo, END_CHANNEL, FORMAT_VERSION, FRAME_SYNC, Footer, GAP_CHANNEL, Gap, GapRecord,
+    Header, MAGIC, ReadProblem, Record, RunFileError, Writer, encode_footer, encode_frame,
+    encode_gap, encode_preamble, frame_len, read,
 };
 use proptest::prelude::*;
 
@@ -45,7 +45,7 @@ struct Built {
     /// `(offset, length, is a channel record)` of every frame, the end record last.
     frames: Vec<(usize, usize, bool)>,
     records: Vec<Record>,
-    gaps: Vec<GapRecord>,
+    gaps: Vec<Gap>,
     footer: Footer,
 }
 
@@ -68,7 +68,10 @@ fn build(header: &Header, items: &[Item]) -> Built {
             }
             Item::Gap(g) => {
                 encode_gap(&mut bytes, g);
-                gaps.push(*g);
+                gaps.push(Gap {
+                    offset: at as u64,
+                    record: *g,
+                });
             }
         }
         frames.push((at, bytes.len() - at, matches!(item, Item::Rec(..))));
@@ -150,7 +153,7 @@ fn small_file_round_trips_and_matches_the_writer() {
             let rec = r.next().unwrap();
             w.record(rec.channel, &rec.payload).unwrap();
         } else {
-            w.gap(g.next().unwrap()).unwrap();
+            w.gap(&g.next().unwrap().record).unwrap();
         }
     }
     let counted = w.footer(built.footer.end_unix_ns, "clean stop");

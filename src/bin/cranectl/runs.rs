@@ -14,7 +14,7 @@ use crane_ipc::{
 };
 use crane_node::record::{self, channel};
 use crane_plant::State;
-use crane_runfile::RunFile;
+use crane_runfile::{GapBounds, Record, RunFile, Sequenced};
 use crane_tick::TimingStats;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -49,11 +49,12 @@ fn decoded<T: bytemuck::Pod>(file: &RunFile, id: u16, path: &Path) -> Result<Vec
 }
 
 /// Read and decode a run file. A damaged or cut-short file is read up to the problem,
-/// which is reported on stderr with its byte offset.
+/// which is reported on stderr with its byte offset; gap records whose ranges cannot be
+/// true are set apart as damage ([`gap_bounds`]) and reported there too.
 pub fn load(path: &Path) -> Result<Run, Failure> {
     let bytes = std::fs::read(path)
         .map_err(|e| Failure::Input(format!("{}: cannot read: {e}", path.display())))?;
-    let file = crane_runfile::read(&bytes)
+    let mut file = crane_runfile::read(&bytes)
         .map_err(|e| Failure::Input(format!("{}: {e}", path.display())))?;
     if let Some(problem) = &file.problem {
         eprintln!(
@@ -72,17 +73,161 @@ pub fn load(path: &Path) -> Result<Run, Failure> {
         &file.header.config_toml,
         &format!("{} (the configuration in its header)", path.display()),
     )?;
+    let sensors: Vec<SensorSample> = decoded(&file, channel::SENSOR, path)?;
+    let commands: Vec<CommandSample> = decoded(&file, channel::COMMAND, path)?;
+    let verdicts: Vec<SupervisorSample> = decoded(&file, channel::SUPERVISOR, path)?;
+    let modified = std::fs::metadata(path).and_then(|m| m.modified()).ok();
+    let bounds = gap_bounds(&file, &config, &sensors, &commands, &verdicts, modified);
+    file.check_gaps(&bounds);
+    for damage in &file.implausible_gaps {
+        eprintln!("warning: {}: {damage}", path.display());
+    }
     Ok(Run {
         path: path.to_path_buf(),
-        sensors: decoded(&file, channel::SENSOR, path)?,
-        commands: decoded(&file, channel::COMMAND, path)?,
-        verdicts: decoded(&file, channel::SUPERVISOR, path)?,
         setpoints: decoded(&file, channel::SETPOINT, path)?,
         requests: decoded(&file, channel::REQUEST, path)?,
         statuses: decoded(&file, channel::STATUS, path)?,
+        sensors,
+        commands,
+        verdicts,
         config,
         file,
     })
+}
+
+/// The fastest a lockstep run can tick: one tick per microsecond (each tick is a round
+/// trip through the controller and the supervisor; about 40 us on the development VM).
+const LOCKSTEP_MIN_TICK_NS: u64 = 1_000;
+/// Margin on the end of the run, for the wall clock against the monotonic one.
+const END_MARGIN_NS: u64 = 1_000_000_000;
+
+/// What bounds the gap records of a run file (docs/run-file.md, "Implausible gap
+/// records"): the tick channels' `seq`, at the tick's deadline (a sensor sample of a
+/// real-time run) or at its stamp; one tick per control period at most in real time, one
+/// per microsecond in lockstep; the run ending at its end record's time, or for a file
+/// that was not closed at its last modification, and no earlier than its newest stamp.
+fn gap_bounds(
+    file: &RunFile,
+    config: &Config,
+    sensors: &[SensorSample],
+    commands: &[CommandSample],
+    verdicts: &[SupervisorSample],
+    modified: Option<std::time::SystemTime>,
+) -> GapBounds<impl Fn(&Record) -> Option<Sequenced> + use<>> {
+    let h = &file.header;
+    let end_unix_ns = match &file.footer {
+        Some(f) => Some(f.end_unix_ns),
+        None => modified
+            .and_then(|t| t.duration_since(std::time::UNIX_EPOCH).ok())
+            .map(|d| d.as_nanos() as u64),
+    };
+    let end_by_wall = end_unix_ns.map_or(0, |e| {
+        h.start_monotonic_ns
+            .saturating_add(e.saturating_sub(h.start_unix_ns))
+    });
+    let newest_stamp = sensors
+        .iter()
+        .map(|s| s.stamp_ns)
+        .chain(commands.iter().map(|c| c.stamp_ns))
+        .chain(verdicts.iter().map(|v| v.stamp_ns))
+        .max()
+        .unwrap_or(0);
+    let lockstep = sensors.is_empty()
+        || sensors
+            .iter()
+            .any(|s| s.flags & crane_ipc::sensor_flags::LOCKSTEP != 0);
+    let period_ns = (config.control.period_s * 1e9).round() as u64;
+    GapBounds {
+        seq_of: |r: &Record| -> Option<Sequenced> {
+            match r.channel {
+                channel::SENSOR => record::decode::<SensorSample>(&r.payload).map(|s| Sequenced {
+                    seq: s.seq,
+                    at_ns: if s.deadline_ns > 0 {
+                        s.deadline_ns
+                    } else {
+                        s.stamp_ns
+                    },
+                }),
+                channel::COMMAND => {
+                    record::decode::<CommandSample>(&r.payload).map(|c| Sequenced {
+                        seq: c.seq,
+                        at_ns: c.sensor_stamp_ns,
+                    })
+                }
+                channel::SUPERVISOR => {
+                    record::decode::<SupervisorSample>(&r.payload).map(|v| Sequenced {
+                        seq: v.seq,
+                        at_ns: v.stamp_ns,
+                    })
+                }
+                _ => None,
+            }
+        },
+        end_ns: end_by_wall.max(newest_stamp).saturating_add(END_MARGIN_NS),
+        min_tick_ns: if lockstep {
+            LOCKSTEP_MIN_TICK_NS
+        } else {
+            period_ns.max(LOCKSTEP_MIN_TICK_NS)
+        },
+    }
+}
+
+/// One lifetime of the I/O process in a run file. The I/O process numbers its ticks
+/// from 0 for its life, so a sensor `seq` that goes back (to 0, or to a few ticks if the
+/// logger missed the first) starts a new lifetime: a restarted I/O process, whose plant,
+/// controller and supervisor start again. Each lifetime is scored on its own.
+pub struct Lifetime {
+    /// 1, 2, ...
+    pub number: usize,
+    pub sensors: Vec<SensorSample>,
+    /// The commands that answered its sensor samples (by the stamp of the sample).
+    pub commands: Vec<CommandSample>,
+    /// The verdicts published during it.
+    pub verdicts: Vec<SupervisorSample>,
+    /// Byte offset of its first sensor record.
+    pub offset: Option<u64>,
+}
+
+/// The lifetimes of the I/O process in `r`, in order (one if it never restarted).
+pub fn lifetimes(r: &Run) -> Vec<Lifetime> {
+    let mut lives: Vec<Lifetime> = Vec::new();
+    let mut starts_ns: Vec<u64> = Vec::new();
+    let mut previous: Option<u64> = None;
+    for (s, rec) in r.sensors.iter().zip(r.file.channel(channel::SENSOR)) {
+        if lives.is_empty() || previous.is_some_and(|p| s.seq < p) {
+            if !lives.is_empty() {
+                starts_ns.push(s.stamp_ns);
+            }
+            lives.push(Lifetime {
+                number: lives.len() + 1,
+                sensors: Vec::new(),
+                commands: Vec::new(),
+                verdicts: Vec::new(),
+                offset: Some(rec.offset),
+            });
+        }
+        previous = Some(s.seq);
+        lives.last_mut().expect("pushed").sensors.push(*s);
+    }
+    if lives.is_empty() {
+        lives.push(Lifetime {
+            number: 1,
+            sensors: Vec::new(),
+            commands: Vec::new(),
+            verdicts: Vec::new(),
+            offset: None,
+        });
+    }
+    // Lifetime k + 1 begins at the stamp of its first sensor sample (the monotonic
+    // clock: one for every process on the machine).
+    let of = |stamp_ns: u64| starts_ns.partition_point(|&b| b <= stamp_ns);
+    for c in &r.commands {
+        lives[of(c.sensor_stamp_ns)].commands.push(*c);
+    }
+    for v in &r.verdicts {
+        lives[of(v.stamp_ns)].verdicts.push(*v);
+    }
+    lives
 }
 
 /// Column names and values of one CSV row, kept together so they cannot drift apart.
@@ -314,9 +459,9 @@ pub fn export(run: &Path, dir: &Path) -> Result<(), Failure> {
             &r.file.gaps,
             |g| {
                 vec![
-                    ("channel", g.channel.to_string()),
-                    ("from_seq", g.from_seq.to_string()),
-                    ("to_seq", g.to_seq.to_string()),
+                    ("channel", g.record.channel.to_string()),
+                    ("from_seq", g.record.from_seq.to_string()),
+                    ("to_seq", g.record.to_seq.to_string()),
                 ]
             },
             vec![
@@ -332,7 +477,8 @@ pub fn export(run: &Path, dir: &Path) -> Result<(), Failure> {
     Ok(())
 }
 
-/// What `report --json` prints.
+/// What `report --json` prints. With one lifetime of the I/O process in the file, its
+/// scoring (the summary, `timing`, `trips`) is at the top level too, as it always was.
 #[derive(Debug, Serialize)]
 struct Report {
     path: String,
@@ -340,11 +486,34 @@ struct Report {
     host: String,
     git_revision: String,
     closed: bool,
+    /// The end record's note: why the file was closed.
+    end_note: Option<String>,
     problem: Option<String>,
-    #[serde(flatten)]
-    summary: RunSummary,
+    /// Gap records set apart as damage (not counted in `gaps`).
+    damaged_gaps: Vec<String>,
     records: Vec<(String, u64)>,
     gaps: Vec<(String, u64)>,
+    /// Times the I/O process restarted in the file (`lifetimes` has one more entry).
+    io_restarts: usize,
+    /// Each lifetime of the I/O process, scored on its own.
+    lifetimes: Vec<LifetimeReport>,
+}
+
+/// The scoring of one lifetime of the I/O process.
+#[derive(Debug, Serialize)]
+struct LifetimeReport {
+    /// 1, 2, ...
+    lifetime: usize,
+    /// Its first and last sensor `seq` in the file.
+    first_tick: Option<u64>,
+    last_tick: Option<u64>,
+    /// Byte offset of its first sensor record.
+    offset: Option<u64>,
+    sensor_records: usize,
+    command_records: usize,
+    supervisor_records: usize,
+    #[serde(flatten)]
+    summary: RunSummary,
     timing: TimingFigures,
     trips: Vec<Trip>,
 }
@@ -377,30 +546,40 @@ fn channel_name(file: &RunFile, id: u16) -> String {
         .map_or_else(|| format!("channel {id}"), |c| c.name.clone())
 }
 
-fn build_report(r: &Run) -> Result<Report, Failure> {
+/// One lifetime scored exactly as `cranectl run` scores a live run, to the target its
+/// commands worked to (that of `cranectl run --target`, or of the last `cranectl move`).
+fn score_lifetime(r: &Run, l: &Lifetime) -> Result<LifetimeReport, Failure> {
     let period_ns = (r.config.control.period_s * 1e9).round() as u64;
     // A simulated run's samples carry the true state; a board's do not.
-    let scored = match r.sensors.first() {
+    let scored = match l.sensors.first() {
         Some(s) if s.flags & crane_ipc::sensor_flags::TRUTH_VALID == 0 => Scored::MeasuredState,
         _ => Scored::TrueState,
     };
-    let mut score = Score::new(&r.config, r.sensors.len() as u64, scored);
-    for c in &r.commands {
+    let target_m = l
+        .commands
+        .iter()
+        .rev()
+        .find(|c| c.flags & command_flags::HOLDING == 0)
+        .map_or(r.config.control.target_m, |c| c.target_m);
+    let mut config = r.config.clone();
+    config.control.target_m = target_m;
+    let mut score = Score::new(&config, l.sensors.len() as u64, scored);
+    for c in &l.commands {
         score.command(*c);
     }
     let mut none = Trajectory::create(None)?;
-    for s in &r.sensors {
+    for s in &l.sensors {
         score.sensor(*s, &mut none);
     }
     let mut stats = TimingStats::new();
     let mut overruns = 0;
     let mut missed = 0;
     let mut safe = 0;
-    for (i, s) in r.sensors.iter().enumerate() {
+    for (i, s) in l.sensors.iter().enumerate() {
         if s.deadline_ns > 0 && s.stamp_ns >= s.deadline_ns {
             stats.lateness.record_ns(s.stamp_ns - s.deadline_ns);
         }
-        if let Some(next) = r.sensors.get(i + 1)
+        if let Some(next) = l.sensors.get(i + 1)
             && s.deadline_ns > 0
             && next.seq == s.seq + 1
             && period_ns > 0
@@ -416,14 +595,14 @@ fn build_report(r: &Run) -> Result<Report, Failure> {
             safe += 1;
         }
     }
-    for c in &r.commands {
+    for c in &l.commands {
         stats
             .latency
             .record_ns(c.stamp_ns.saturating_sub(c.sensor_stamp_ns));
     }
     let mut trips = Vec::new();
     let mut armed = false;
-    for v in &r.verdicts {
+    for v in &l.verdicts {
         let now_armed = v.state == supervisor_state::ARMED;
         if armed && !now_armed {
             trips.push(Trip {
@@ -433,24 +612,45 @@ fn build_report(r: &Run) -> Result<Report, Failure> {
         }
         armed = now_armed;
     }
-    let target_m = r
-        .commands
-        .iter()
-        .rev()
-        .find(|c| c.flags & command_flags::HOLDING == 0)
-        .map_or(r.config.control.target_m, |c| c.target_m);
     let t = stats.summary();
+    Ok(LifetimeReport {
+        lifetime: l.number,
+        first_tick: l.sensors.first().map(|s| s.seq),
+        last_tick: l.sensors.last().map(|s| s.seq),
+        offset: l.offset,
+        sensor_records: l.sensors.len(),
+        command_records: l.commands.len(),
+        supervisor_records: l.verdicts.len(),
+        summary: {
+            let start_m = score.start_m().unwrap_or(config.plant.initial.x_m);
+            RunSummary::new(&config, start_m, target_m, score.metrics(), scored)
+        },
+        timing: TimingFigures {
+            lateness: t.lateness,
+            latency: t.latency,
+            overruns,
+            missed,
+            safe_state: safe,
+        },
+        trips,
+    })
+}
+
+fn build_report(r: &Run, lives: &[Lifetime]) -> Result<Report, Failure> {
     Ok(Report {
         path: r.path.display().to_string(),
         run_id: r.file.header.run_id.clone(),
         host: r.file.header.host.clone(),
         git_revision: r.file.header.git_revision.clone(),
         closed: r.file.is_closed(),
+        end_note: r.file.footer.as_ref().map(|f| f.note.clone()),
         problem: r.file.problem.as_ref().map(ToString::to_string),
-        summary: {
-            let start_m = score.start_m().unwrap_or(r.config.plant.initial.x_m);
-            RunSummary::new(&r.config, start_m, target_m, score.metrics(), scored)
-        },
+        damaged_gaps: r
+            .file
+            .implausible_gaps
+            .iter()
+            .map(ToString::to_string)
+            .collect(),
         records: r
             .file
             .record_counts()
@@ -463,23 +663,64 @@ fn build_report(r: &Run) -> Result<Report, Failure> {
             .into_iter()
             .map(|(id, n)| (channel_name(&r.file, id), n))
             .collect(),
-        timing: TimingFigures {
-            lateness: t.lateness,
-            latency: t.latency,
-            overruns,
-            missed,
-            safe_state: safe,
-        },
-        trips,
+        io_restarts: lives.len() - 1,
+        lifetimes: lives
+            .iter()
+            .map(|l| score_lifetime(r, l))
+            .collect::<Result<_, _>>()?,
     })
+}
+
+/// The JSON of `report --json`: a single lifetime's scoring also at the top level.
+fn report_json(rep: &Report) -> Result<serde_json::Value, Failure> {
+    let fail = |e: serde_json::Error| Failure::Runtime(e.to_string());
+    let mut value = serde_json::to_value(rep).map_err(fail)?;
+    if let [only] = &rep.lifetimes[..]
+        && let (Some(top), serde_json::Value::Object(life)) = (
+            value.as_object_mut(),
+            serde_json::to_value(only).map_err(fail)?,
+        )
+    {
+        for (k, v) in life {
+            if !matches!(
+                k.as_str(),
+                "lifetime" | "first_tick" | "last_tick" | "offset"
+            ) {
+                top.entry(k).or_insert(v);
+            }
+        }
+    }
+    Ok(value)
+}
+
+fn print_scoring(l: &LifetimeReport, config: &Config) {
+    print!("{}", report::table(&l.summary, config));
+    println!();
+    println!("timing (from the record):");
+    if l.timing.lateness.count > 0 {
+        println!("  tick lateness             {}", l.timing.lateness);
+    }
+    println!("  sensor-to-command latency {}", l.timing.latency);
+    println!(
+        "  {} overruns, {} ticks without a fresh command, {} ticks in the safe state",
+        l.timing.overruns, l.timing.missed, l.timing.safe_state
+    );
+    if l.trips.is_empty() {
+        println!("supervisor: no trip after arming");
+    }
+    for t in &l.trips {
+        println!("supervisor trip at tick {}: {}", t.tick, t.reason);
+    }
 }
 
 /// `cranectl report RUN [--plot DIR] [--json]`.
 pub fn report(run: &Path, plot: Option<&Path>, json: bool) -> Result<(), Failure> {
     let r = load(run)?;
-    let rep = build_report(&r)?;
+    let lives = lifetimes(&r);
+    let rep = build_report(&r, &lives)?;
     if let Some(dir) = plot {
-        for written in plots(&r, dir)? {
+        for l in &lives {
+            let written = plots(&r, l, lives.len(), dir)?;
             if !json {
                 println!("figure: {} and .svg", written.png.display());
             }
@@ -488,7 +729,8 @@ pub fn report(run: &Path, plot: Option<&Path>, json: bool) -> Result<(), Failure
     if json {
         println!(
             "{}",
-            serde_json::to_string_pretty(&rep).map_err(|e| Failure::Runtime(e.to_string()))?
+            serde_json::to_string_pretty(&report_json(&rep)?)
+                .map_err(|e| Failure::Runtime(e.to_string()))?
         );
         return Ok(());
     }
@@ -505,24 +747,43 @@ pub fn report(run: &Path, plot: Option<&Path>, json: bool) -> Result<(), Failure
     println!(
         "file {}: {}",
         rep.path,
-        match (&rep.problem, rep.closed) {
-            (Some(p), _) => format!("read up to a problem: {p}"),
-            (None, true) => "closed cleanly".to_string(),
-            (None, false) => "not closed (no end record)".to_string(),
+        match (&rep.problem, rep.closed, &rep.end_note) {
+            (Some(p), _, _) => format!("read up to a problem: {p}"),
+            (None, true, Some(note)) => format!("closed ({note})"),
+            (None, true, None) => "closed".to_string(),
+            (None, false, _) => "not closed (no end record)".to_string(),
         }
     );
     println!();
-    print!("{}", report::table(&rep.summary, &r.config));
-    println!();
-    println!("timing (from the record):");
-    if rep.timing.lateness.count > 0 {
-        println!("  tick lateness             {}", rep.timing.lateness);
+    if let [only] = &rep.lifetimes[..] {
+        print_scoring(only, &r.config);
+    } else {
+        println!(
+            "the I/O process restarted {} time{} in this file (its sensor seq started again): \
+             {} lifetimes, each scored on its own",
+            rep.io_restarts,
+            if rep.io_restarts == 1 { "" } else { "s" },
+            rep.lifetimes.len()
+        );
+        for l in &rep.lifetimes {
+            println!();
+            println!(
+                "lifetime {} of {}: ticks {} to {}, {} sensor, {} command and {} supervisor \
+                 records{}",
+                l.lifetime,
+                rep.lifetimes.len(),
+                l.first_tick.map_or("-".to_string(), |t| t.to_string()),
+                l.last_tick.map_or("-".to_string(), |t| t.to_string()),
+                l.sensor_records,
+                l.command_records,
+                l.supervisor_records,
+                l.offset
+                    .map_or(String::new(), |o| format!(", from byte offset {o}"))
+            );
+            print_scoring(l, &r.config);
+        }
+        println!();
     }
-    println!("  sensor-to-command latency {}", rep.timing.latency);
-    println!(
-        "  {} overruns, {} ticks without a fresh command, {} ticks in the safe state",
-        rep.timing.overruns, rep.timing.missed, rep.timing.safe_state
-    );
     let records: Vec<String> = rep
         .records
         .iter()
@@ -539,48 +800,46 @@ pub fn report(run: &Path, plot: Option<&Path>, json: bool) -> Result<(), Failure
             gaps.join(", ")
         }
     );
-    if rep.trips.is_empty() {
-        println!("supervisor: no trip after arming");
-    }
-    for t in &rep.trips {
-        println!("supervisor trip at tick {}: {}", t.tick, t.reason);
+    for d in &rep.damaged_gaps {
+        println!("damage: {d}");
     }
     Ok(())
 }
 
-fn plots(r: &Run, dir: &Path) -> Result<Vec<crane_plot::Written>, Failure> {
+/// The figure of lifetime `l` (of `lives`) of the I/O process in `r`.
+fn plots(r: &Run, l: &Lifetime, lives: usize, dir: &Path) -> Result<crane_plot::Written, Failure> {
     use crane_plot::{Figure, Panel, Rgb, Series, decimate};
     std::fs::create_dir_all(dir)
         .map_err(|e| Failure::Runtime(format!("{}: cannot create: {e}", dir.display())))?;
     let period = r.config.control.period_s;
     let t = |seq: u64| seq as f64 * period;
-    let first = r.sensors.first().map_or(0, |s| s.seq);
+    let first = l.sensors.first().map_or(0, |s| s.seq);
     let ts = |seq: u64| t(seq.saturating_sub(first));
     const MAX: usize = 4000;
     let blue = Rgb(31, 119, 180);
     let orange = Rgb(255, 127, 14);
     let green = Rgb(44, 160, 44);
     let red = Rgb(214, 39, 40);
-    let x: Vec<_> = r.sensors.iter().map(|s| (ts(s.seq), s.x_m)).collect();
-    let xd: Vec<_> = r.commands.iter().map(|c| (ts(c.seq), c.target_m)).collect();
-    let theta: Vec<_> = r
+    let x: Vec<_> = l.sensors.iter().map(|s| (ts(s.seq), s.x_m)).collect();
+    let xd: Vec<_> = l.commands.iter().map(|c| (ts(c.seq), c.target_m)).collect();
+    let theta: Vec<_> = l
         .sensors
         .iter()
         .map(|s| (ts(s.seq), s.theta_rad.to_degrees()))
         .collect();
-    let u: Vec<_> = r
+    let u: Vec<_> = l
         .sensors
         .iter()
         .map(|s| (ts(s.seq.saturating_sub(1)), s.applied_force_n))
         .collect();
-    let state: Vec<_> = r
+    let state: Vec<_> = l
         .verdicts
         .iter()
         .map(|v| (ts(v.seq), f64::from(v.state)))
         .collect();
     // The eq. (15) bounds from the first set-point the controller worked to.
     let env = r.config.metrics.envelope;
-    let start = r
+    let start = l
         .commands
         .iter()
         .find(|c| c.flags & command_flags::HOLDING == 0)
@@ -589,17 +848,17 @@ fn plots(r: &Run, dir: &Path) -> Result<Vec<crane_plot::Written>, Failure> {
     let mut theta_panel =
         Panel::new("theta (deg)").series(Series::line("theta", decimate(&theta, MAX), blue));
     if let Some(k0) = start {
-        let end = r.sensors.last().map_or(0, |s| s.seq);
+        let end = l.sensors.last().map_or(0, |s| s.seq);
         let span = t(end.saturating_sub(k0));
-        let e: Vec<_> = r
+        let e: Vec<_> = l
             .commands
             .iter()
             .filter(|c| c.seq >= k0)
             .filter_map(|c| {
-                r.sensors
+                l.sensors
                     .binary_search_by_key(&c.seq, |s| s.seq)
                     .ok()
-                    .map(|i| (ts(c.seq), (r.sensors[i].x_m - c.target_m).abs()))
+                    .map(|i| (ts(c.seq), (l.sensors[i].x_m - c.target_m).abs()))
             })
             .collect();
         let x0 = e.first().map_or(env.x0_m, |p| p.1.max(env.x0_m));
@@ -630,9 +889,17 @@ fn plots(r: &Run, dir: &Path) -> Result<Vec<crane_plot::Written>, Failure> {
             .series(Series::bound("eq. (15) bound", th))
             .series(Series::bound("", neg));
     }
+    let (title, suffix) = if lives > 1 {
+        (
+            format!(" (lifetime {} of {lives} of the I/O process)", l.number),
+            format!("-lifetime-{}", l.number),
+        )
+    } else {
+        (String::new(), String::new())
+    };
     let figure = Figure::new(
         format!(
-            "run {}: {}",
+            "run {}: {}{title}",
             r.file.header.run_id,
             r.config.control.kind.name()
         ),
@@ -652,15 +919,66 @@ fn plots(r: &Run, dir: &Path) -> Result<Vec<crane_plot::Written>, Failure> {
         red,
     )))
     .with_size(1000, 1200);
-    let stem = dir.join(format!("run-{}", r.file.header.run_id));
-    let written = figure
+    let stem = dir.join(format!("run-{}{suffix}", r.file.header.run_id));
+    figure
         .write(&stem)
-        .map_err(|e| Failure::Runtime(e.to_string()))?;
-    Ok(vec![written])
+        .map_err(|e| Failure::Runtime(e.to_string()))
 }
 
+/// Why `replay` has nothing to compare (exit code 2: the record cannot be replayed).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum NothingToReplay {
+    /// The record has no command records: the controller answered no tick in it.
+    NoCommands {
+        /// The run file.
+        path: PathBuf,
+        /// Its sensor records.
+        sensors: usize,
+    },
+    /// The record lacks the sensor sample of the first tick each lifetime's controller
+    /// answered (a gap), so no command can be recomputed.
+    FirstTicksMissing {
+        /// The run file.
+        path: PathBuf,
+        /// Its command records.
+        commands: usize,
+        /// The first tick answered (of the first lifetime with commands).
+        tick: u64,
+    },
+}
+
+impl std::fmt::Display for NothingToReplay {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            NothingToReplay::NoCommands { path, sensors } => write!(
+                f,
+                "{}: nothing to replay: the record has no command records (the controller \
+                 answered none of its {sensors} sensor samples), so there is no force to \
+                 compare",
+                path.display()
+            ),
+            NothingToReplay::FirstTicksMissing {
+                path,
+                commands,
+                tick,
+            } => write!(
+                f,
+                "{}: nothing to replay: the record has {commands} command records, but not \
+                 the sensor sample of tick {tick}, the first one they answer (a gap), so no \
+                 force can be recomputed",
+                path.display()
+            ),
+        }
+    }
+}
+
+impl std::error::Error for NothingToReplay {}
+
 /// `cranectl replay RUN`: the recorded sensor samples through the recorded controller
-/// configuration, in-process; the forces compared with the recorded ones.
+/// configuration, in-process; the forces compared with the recorded ones. Each
+/// lifetime of the I/O process in the file is replayed from a fresh controller (the
+/// controller restarts with its I/O process, docs/operations.md). A record with nothing
+/// to compare is an error ([`NothingToReplay`]).
 pub fn replay(run: &Path, overrides: Option<&Path>, json: bool) -> Result<(), Failure> {
     let r = load(run)?;
     let config = match overrides {
@@ -674,65 +992,94 @@ pub fn replay(run: &Path, overrides: Option<&Path>, json: bool) -> Result<(), Fa
             r.config.with_overrides(layer, &p.display().to_string())?
         }
     };
-    let mut law = config.control.build(&config.source_name)?;
-    // The controller answered these ticks, in this order; it saw nothing else. A gap
-    // in the record ends the comparison: the controller stepped on a sample the replay
-    // does not have.
-    let mut sensors = r.sensors.iter();
+    let lives = lifetimes(&r);
     let mut compared = 0u64;
     let mut first: Option<Divergence> = None;
     let mut differing = 0u64;
-    let mut cut_at = None;
+    let mut cuts: Vec<(usize, u64, u64)> = Vec::new();
     let period_ns = (config.control.period_s * 1e9).round() as u64;
-    let mut last: Option<&SensorSample> = None;
-    for c in &r.commands {
-        let Some(s) = sensors.find(|s| s.seq >= c.seq).filter(|s| s.seq == c.seq) else {
-            cut_at = Some(c.seq);
-            break;
-        };
-        // Ticks the controller skipped (it answered the newest sample), and a stalled
-        // board's plant time, pass for the law as they did in the run.
-        if let Some(l) = last {
-            law.skip(s.periods_since(l, period_ns).saturating_sub(1));
-        }
-        last = Some(s);
-        let measured = State {
-            x_m: s.x_m,
-            v_m_per_s: s.v_m_per_s,
-            theta_rad: s.theta_rad,
-            omega_rad_per_s: s.omega_rad_per_s,
-        };
-        law.observe_applied(s.applied_force_n);
-        let out = law.step(
-            &measured,
-            &Setpoint {
-                target_m: c.target_m,
-            },
-        );
-        compared += 1;
-        if out.force_n.to_bits() != c.force_n.to_bits() {
-            differing += 1;
-            if first.is_none() {
-                first = Some(Divergence {
-                    tick: c.seq,
-                    recorded_n: c.force_n,
-                    replayed_n: out.force_n,
-                });
+    for life in lives.iter().filter(|l| !l.commands.is_empty()) {
+        let mut law = config.control.build(&config.source_name)?;
+        // The controller answered these ticks, in this order; it saw nothing else. A
+        // gap in the record ends the comparison: the controller stepped on a sample the
+        // replay does not have.
+        let mut sensors = life.sensors.iter();
+        let mut in_life = 0u64;
+        let mut last: Option<&SensorSample> = None;
+        for c in &life.commands {
+            let Some(s) = sensors.find(|s| s.seq >= c.seq).filter(|s| s.seq == c.seq) else {
+                cuts.push((life.number, c.seq, in_life));
+                break;
+            };
+            // Ticks the controller skipped (it answered the newest sample), and a
+            // stalled board's plant time, pass for the law as they did in the run.
+            if let Some(l) = last {
+                law.skip(s.periods_since(l, period_ns).saturating_sub(1));
+            }
+            last = Some(s);
+            let measured = State {
+                x_m: s.x_m,
+                v_m_per_s: s.v_m_per_s,
+                theta_rad: s.theta_rad,
+                omega_rad_per_s: s.omega_rad_per_s,
+            };
+            law.observe_applied(s.applied_force_n);
+            let out = law.step(
+                &measured,
+                &Setpoint {
+                    target_m: c.target_m,
+                },
+            );
+            in_life += 1;
+            if out.force_n.to_bits() != c.force_n.to_bits() {
+                differing += 1;
+                if first.is_none() {
+                    first = Some(Divergence {
+                        lifetime: life.number,
+                        tick: c.seq,
+                        recorded_n: c.force_n,
+                        replayed_n: out.force_n,
+                    });
+                }
             }
         }
+        compared += in_life;
     }
-    if let Some(k) = cut_at {
+    let in_lifetime = |n: usize| {
+        if lives.len() > 1 {
+            format!(" in lifetime {n} of the I/O process")
+        } else {
+            String::new()
+        }
+    };
+    if compared == 0 {
+        let e = match (r.commands.len(), cuts.first()) {
+            (0, _) | (_, None) => NothingToReplay::NoCommands {
+                path: r.path.clone(),
+                sensors: r.sensors.len(),
+            },
+            (commands, Some(&(_, tick, _))) => NothingToReplay::FirstTicksMissing {
+                path: r.path.clone(),
+                commands,
+                tick,
+            },
+        };
+        return Err(Failure::Input(e.to_string()));
+    }
+    for &(n, k, before) in &cuts {
         eprintln!(
-            "warning: {}: the record has no sensor sample of tick {k}, which the controller \
-             answered (a gap): compared the {compared} commands before it",
-            r.path.display()
+            "warning: {}: the record has no sensor sample of tick {k}{}, which the controller \
+             answered (a gap): compared the {before} commands before it",
+            r.path.display(),
+            in_lifetime(n)
         );
     }
     let outcome = ReplayOutcome {
         compared,
         differing,
         first_divergence: first,
-        stopped_at_gap: cut_at,
+        stopped_at_gap: cuts.first().map(|c| c.1),
+        lifetimes: lives.len(),
     };
     if json {
         println!(
@@ -744,16 +1091,25 @@ pub fn replay(run: &Path, overrides: Option<&Path>, json: bool) -> Result<(), Fa
         None => {
             if !json {
                 println!(
-                    "replayed {compared} commands with {}: identical to the record, bit for bit",
-                    config.control.kind.name()
+                    "replayed {compared} commands with {}: identical to the record, bit for bit{}",
+                    config.control.kind.name(),
+                    if lives.len() > 1 {
+                        format!(
+                            " ({} lifetimes of the I/O process, each from a fresh controller)",
+                            lives.len()
+                        )
+                    } else {
+                        String::new()
+                    }
                 );
             }
             Ok(())
         }
         Some(d) => Err(Failure::Runtime(format!(
-            "replay diverges from the record: first at tick {}: recorded {} N, replayed {} N \
+            "replay diverges from the record: first at tick {}{}: recorded {} N, replayed {} N \
              (difference {:e} N); {differing} of {compared} commands differ",
             d.tick,
+            in_lifetime(d.lifetime),
             d.recorded_n,
             d.replayed_n,
             d.replayed_n - d.recorded_n
@@ -763,6 +1119,8 @@ pub fn replay(run: &Path, overrides: Option<&Path>, json: bool) -> Result<(), Fa
 
 #[derive(Debug, Clone, Copy, Serialize)]
 struct Divergence {
+    /// The lifetime of the I/O process it is in (1, 2, ...).
+    lifetime: usize,
     tick: u64,
     recorded_n: f64,
     replayed_n: f64,
@@ -774,4 +1132,6 @@ struct ReplayOutcome {
     differing: u64,
     first_divergence: Option<Divergence>,
     stopped_at_gap: Option<u64>,
+    /// Lifetimes of the I/O process in the file, each replayed from a fresh controller.
+    lifetimes: usize,
 }
