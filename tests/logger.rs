@@ -503,7 +503,7 @@ fn a_logger_short_of_disk_space_closes_the_file_and_counts_the_drops() {
         let s = nix::sys::statvfs::statvfs(&dir).unwrap();
         s.blocks_available() as u64 * s.fragment_size() as u64 / (1024 * 1024)
     };
-    // A minimum 150 MiB below what is free now; then 300 MiB are filled.
+    // A minimum 150 MiB below what is free now; then the disk is filled past it.
     let minimum = free_mib().saturating_sub(150);
     assert!(
         minimum > 0,
@@ -534,10 +534,15 @@ fn a_logger_short_of_disk_space_closes_the_file_and_counts_the_drops() {
         use std::io::Write;
         let mut f = std::fs::File::create(&filler).unwrap();
         let chunk = vec![0x5au8; 4 << 20];
+        // Until the free space is 10 MiB under the minimum (not a fixed amount: the
+        // disk may be small).
         for _ in 0..75 {
+            if free_mib() + 10 < minimum {
+                break;
+            }
             f.write_all(&chunk).unwrap();
+            f.sync_all().unwrap();
         }
-        f.sync_all().unwrap();
     }
     let file = file_of(&dir, "space");
     let closed = || {
