@@ -329,9 +329,7 @@ pub fn run_logger(
 
     let (rig, _cleanup) = join(&rt.service_prefix, process)?;
     let sensor_sub = rig.sensor()?.observer(crane_ipc::channels::TICK_BUFFER)?;
-    let command_sub = rig
-        .command()?
-        .observer(crane_ipc::channels::TICK_BUFFER)?;
+    let command_sub = rig.command()?.observer(crane_ipc::channels::TICK_BUFFER)?;
     let verdict_sub = rig
         .supervisor()?
         .observer(crane_ipc::channels::TICK_BUFFER)?;

@@ -80,14 +80,48 @@ pub fn load_config(args: &CommonArgs) -> Result<Config, String> {
 }
 
 /// Start a process: logging, configuration, SIGINT/SIGTERM handling (installed before
-/// any real-time set-up, so the handler's thread stays SCHED_OTHER). On failure, the
-/// exit code to return (2 for bad input, 1 otherwise).
+/// any real-time set-up, so the handler's thread stays SCHED_OTHER), and, when started
+/// by `cranectl run` ([`PARENT_PID_ENV`]), SIGTERM on the parent's death. On failure,
+/// the exit code to return (2 for bad input, 1 otherwise).
 pub fn start(process: &str, args: &CommonArgs) -> Result<(Config, Shutdown), ExitCode> {
     init_logging();
     let config = load_config(args).map_err(|e| bad_input(process, &e))?;
     let shutdown = Shutdown::install().map_err(|e| failed(process, &e.to_string()))?;
+    stop_with_parent(&shutdown);
     crate::service::start_watchdog(process_name(process));
     Ok((config, shutdown))
+}
+
+/// The environment variable `cranectl run` sets, to its own pid, in the processes it
+/// starts. A process that finds it asks the kernel for SIGTERM when that parent dies
+/// (`prctl(PR_SET_PDEATHSIG)`), so that it stops through the same path as on any
+/// SIGTERM (the I/O process: the last tick with a closing sample, then its safe state)
+/// instead of running on, armed and at SCHED_FIFO, with nobody left to stop it. Under
+/// systemd (no such variable) nothing changes.
+pub const PARENT_PID_ENV: &str = "CRANE_PARENT_PID";
+
+/// See [`PARENT_PID_ENV`]. Called after the SIGTERM handler is installed, so the signal
+/// always finds it; a parent that died before the request (no signal will come) is
+/// caught by comparing the parent pid, and the process stops at once the same way.
+fn stop_with_parent(shutdown: &Shutdown) {
+    let Some(value) = std::env::var(PARENT_PID_ENV).ok().filter(|v| !v.is_empty()) else {
+        return;
+    };
+    let Ok(parent) = value.parse::<i32>() else {
+        tracing::warn!(value, "{PARENT_PID_ENV} is not a process id: ignored");
+        return;
+    };
+    if let Err(e) = nix::sys::prctl::set_pdeathsig(nix::sys::signal::Signal::SIGTERM) {
+        tracing::warn!("cannot ask for SIGTERM when the parent dies: {e}");
+        return;
+    }
+    if nix::unistd::getppid().as_raw() != parent {
+        tracing::warn!(
+            parent,
+            "the process that started this one (pid {parent}) is gone: stopping"
+        );
+        shutdown.request();
+    }
 }
 
 /// End a process loop's run: its report as one JSON line on stdout and exit code 0;

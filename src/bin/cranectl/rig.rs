@@ -2,7 +2,8 @@
 //!
 //! cranectl starts `crane-sim`, `crane-supervisor` and `crane-controller` as child
 //! processes on one service prefix, with the effective configuration written to a
-//! temporary file they all read. The supervisor starts tripped; in simulation `run`
+//! temporary file they all read (removed as soon as every process has joined the rig).
+//! The supervisor starts tripped; in simulation `run`
 //! arms it with a reset (unless `--no-arm`), as an operator would with
 //! `cranectl reset`: real time, once it has judged the crane at rest, before the
 //! set-point is sent; lockstep, by a reset it decides on the first sample, so tick 0 is
@@ -17,7 +18,19 @@
 //!   stop.
 //! - lockstep: the simulator runs exactly `--duration` seconds of ticks after a `start`
 //!   request that cranectl sends once the set-point is in the controller's buffer.
+//!
+//! The rig is only ever stopped in order (`children.rs`): the I/O process first, by a
+//! stop request (its closing sample, then its safe state), SIGTERM if that goes
+//! unanswered, SIGKILL only after a bounded wait, reported as such; then the others. A
+//! child that dies is reported, never a reason to kill the rest: a dead logger costs
+//! the run file its end, a dead controller or supervisor puts the I/O process into its
+//! safe state by itself, and the move runs on to its end (lockstep cannot wait out a
+//! dead process tick by tick: it stops there). SIGINT, SIGTERM and SIGHUP to cranectl
+//! stop the rig the same way, and the summary of the ticks scored so far is printed.
 
+mod children;
+
+use self::children::{ChildEnd, Children, How, Role, TERM_TIMEOUT, status_text};
 use crate::Failure;
 use crate::cli::{ModeArg, RigArgs};
 use crate::moves;
@@ -27,27 +40,29 @@ use crate::trajectory::Trajectory;
 use crane_config::Config;
 use crane_control::{Command as LimitedCommand, Diagnostics};
 use crane_ipc::{
-    CommandSample, Rig, SensorSample, SetpointSample, command_flags, drain, process_kind,
-    request_kind, send, sensor_flags,
+    Channel, CommandSample, Pub, RequestSample, Rig, SensorSample, SetpointSample, Sub,
+    SupervisorSample, command_flags, drain, process_kind, request_kind, send, sensor_flags,
 };
 use crane_metrics::{Metrics, MetricsAccumulator};
 use crane_node::{LoggerReport, ProcessReport};
 use crane_plant::State;
 use crane_sensing::Measurement;
 use crane_simulator::TickRecord;
-use crane_tick::{DisplayNs, Percentiles, monotonic_ns};
+use crane_tick::{DisplayNs, Percentiles, Shutdown, monotonic_ns};
 use serde::Serialize;
 use std::collections::VecDeque;
-use std::io::{BufRead, BufReader};
+use std::io::Write;
+use std::os::unix::process::ExitStatusExt;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
-use std::sync::mpsc;
+use std::process::ExitStatus;
 use std::time::{Duration, Instant};
 
 /// How long the processes get to come up and connect.
 const STARTUP_TIMEOUT: Duration = Duration::from_secs(20);
-/// How long the processes get to stop after a stop request, before SIGTERM/SIGKILL.
+/// How long a process gets to stop after a stop request, before SIGTERM.
 const STOP_TIMEOUT: Duration = Duration::from_secs(5);
+/// How long cranectl goes without a sensor sample before it stops the rig.
+const SILENCE_TIMEOUT: Duration = Duration::from_secs(30);
 
 /// Everything a run produced.
 #[derive(Debug, Serialize)]
@@ -58,12 +73,44 @@ pub struct RigOutcome {
     pub prefix: String,
     #[serde(flatten)]
     pub summary: RunSummary,
+    /// The ticks the move was to run (`summary.samples` says how many were scored).
+    pub move_ticks: u64,
     /// The monitor's view of the channels.
     pub monitor: MonitorCounts,
     /// What each process reported when it stopped.
     pub processes: Vec<ProcessReport>,
-    /// What the logger wrote (absent with `--no-log`).
+    /// What the logger wrote (absent with `--no-log`, or when it did not stop cleanly).
     pub logger: Option<LoggerReport>,
+    /// The run file, also when the logger could not say (it died): then it has no end
+    /// record, and `cranectl report` reads it up to its last whole record.
+    pub run_file: Option<String>,
+    /// cranectl was stopped by SIGINT, SIGTERM or SIGHUP: it stopped the rig in order,
+    /// and the metrics are of the ticks scored until then.
+    pub interrupted: bool,
+    /// cranectl saw the I/O process's closing sample (FINAL flag): it stopped through
+    /// its safe path.
+    pub final_sample: bool,
+    /// How each process ended.
+    pub children: Vec<ChildEnd>,
+    /// What went wrong, in words (a process that died, or had to be terminated or
+    /// killed); empty for a clean run. Any makes the exit code 1.
+    pub problems: Vec<String>,
+}
+
+impl RigOutcome {
+    /// Why the command fails although the run was reported: an interruption, problems.
+    fn failure(&self) -> Option<Failure> {
+        let mut parts = Vec::new();
+        if self.interrupted {
+            parts.push(format!(
+                "interrupted by a signal after {} of the move's {} ticks: the rig was stopped in \
+                 order, the I/O process first",
+                self.summary.metrics.samples, self.move_ticks
+            ));
+        }
+        parts.extend(self.problems.iter().cloned());
+        (!parts.is_empty()).then(|| Failure::Runtime(parts.join("\n  ")))
+    }
 }
 
 /// What cranectl itself saw on the channels.
@@ -89,24 +136,44 @@ pub struct MonitorCounts {
     pub eq15_warnings: u32,
 }
 
+/// Write to stdout, ignoring a closed one (the terminal hung up: SIGHUP).
+fn emit(text: &str) {
+    let mut out = std::io::stdout().lock();
+    let _ = out.write_all(text.as_bytes());
+    let _ = out.flush();
+}
+
 pub fn run(config: &Config, args: &RigArgs) -> Result<(), Failure> {
     let outcome = execute(config, args, args.mode)?;
     if args.json {
-        println!(
-            "{}",
+        emit(&format!(
+            "{}\n",
             serde_json::to_string_pretty(&outcome).map_err(|e| Failure::Runtime(e.to_string()))?
-        );
-        return Ok(());
+        ));
+    } else {
+        let config = effective(config, args)?;
+        emit(&format!(
+            "{}\n{}{}",
+            report::table(&outcome.summary, &config),
+            timing_table(&outcome),
+            run_file_lines(&outcome)
+                .map(|l| format!("\n{l}"))
+                .unwrap_or_default()
+        ));
     }
-    let config = effective(config, args)?;
-    print!("{}", report::table(&outcome.summary, &config));
-    println!();
-    print!("{}", timing_table(&outcome));
-    if let Some(l) = &outcome.logger {
-        println!();
-        print!("{}", logger_lines(l));
+    outcome.failure().map_or(Ok(()), Err)
+}
+
+/// The run file, for the text output of `run` and `bench`.
+fn run_file_lines(o: &RigOutcome) -> Option<String> {
+    match (&o.logger, &o.run_file) {
+        (Some(l), _) => Some(logger_lines(l)),
+        (None, Some(path)) => Some(format!(
+            "run file: {path} (not closed: the logger did not stop cleanly; `cranectl report` \
+             reads it up to its last whole record)\n"
+        )),
+        (None, None) => None,
     }
-    Ok(())
 }
 
 /// What the logger wrote, for the text output of `run`.
@@ -159,17 +226,18 @@ pub fn bench(config: &Config, args: &RigArgs) -> Result<(), Failure> {
     let outcome = execute(config, args, ModeArg::Realtime)?;
     let bench = BenchResult::from(&outcome);
     if args.json {
-        println!(
-            "{}",
+        emit(&format!(
+            "{}\n",
             serde_json::to_string_pretty(&bench).map_err(|e| Failure::Runtime(e.to_string()))?
-        );
+        ));
     } else {
-        print!("{}", bench_table(&bench, &outcome));
-        if let Some(l) = &outcome.logger {
-            print!("{}", logger_lines(l));
-        }
+        emit(&format!(
+            "{}{}",
+            bench_table(&bench, &outcome),
+            run_file_lines(&outcome).unwrap_or_default()
+        ));
     }
-    Ok(())
+    outcome.failure().map_or(Ok(()), Err)
 }
 
 /// The configuration with the command-line layers and the prefix applied.
@@ -185,7 +253,11 @@ fn effective(config: &Config, args: &RigArgs) -> Result<Config, Failure> {
     moves::apply_layers(config, layers)
 }
 
-/// Start the processes, make the move, stop them, and score it.
+fn ipc(e: impl std::fmt::Display) -> Failure {
+    Failure::Runtime(e.to_string())
+}
+
+/// Start the processes, make the move, stop them in order, and score it.
 pub fn execute(config: &Config, args: &RigArgs, mode: ModeArg) -> Result<RigOutcome, Failure> {
     moves::check_duration(args.run.duration)?;
     let config = effective(config, args)?;
@@ -200,12 +272,9 @@ pub fn execute(config: &Config, args: &RigArgs, mode: ModeArg) -> Result<RigOutc
     let ticks = moves::ticks(&config, args.run.duration);
     let prefix = config.runtime.service_prefix.clone();
     let bin_dir = bin_dir(args.bin_dir.as_deref())?;
-    let mut trajectory = Trajectory::create(args.csv.as_deref())?;
+    let trajectory = Trajectory::create(args.csv.as_deref())?;
 
-    let rig = Rig::open(&prefix, "cranectl-run")
-        .map_err(|e| Failure::Runtime(e.to_string()))?
-        .0;
-    let ipc = |e: crane_ipc::IpcError| Failure::Runtime(e.to_string());
+    let rig = Rig::open(&prefix, "cranectl-run").map_err(ipc)?.0;
     let sensor = rig.sensor().map_err(ipc)?;
     if sensor.publishers() > 0 {
         return Err(Failure::Runtime(format!(
@@ -228,262 +297,666 @@ pub fn execute(config: &Config, args: &RigArgs, mode: ModeArg) -> Result<RigOutc
     let verdict_sub = verdict
         .subscriber(crane_ipc::channels::TICK_BUFFER)
         .map_err(ipc)?;
+    // SIGINT, SIGTERM and SIGHUP from here on stop the rig in order, not cranectl alone.
+    let shutdown = Shutdown::install().map_err(ipc)?;
 
     let config_file = TempConfig::write(&config, &prefix)?;
-    let mut children = Children::default();
-    if !args.no_log {
-        // First, so that it records from tick 0: its subscribers are in place before
-        // anything publishes.
-        let mut log_args = vec!["--config".to_string(), config_file.path_str()];
-        if let Some(dir) = &args.log_dir {
-            log_args.extend(["--dir".to_string(), dir.display().to_string()]);
-        }
-        children.spawn(&bin_dir, "crane-logger", &log_args)?;
-        let started = Instant::now();
-        while sensor.subscribers() < 2 || verdict.subscribers() < 2 || command.subscribers() < 2 {
-            children.check_alive()?;
-            if started.elapsed() > STARTUP_TIMEOUT {
-                return Err(Failure::Runtime(format!(
-                    "the logger did not come up within {} s{}",
-                    STARTUP_TIMEOUT.as_secs(),
-                    children.stderr_tail()
-                )));
-            }
-            std::thread::sleep(Duration::from_millis(5));
-        }
-    }
-    let sim_mode = match mode {
-        ModeArg::Realtime => "realtime",
-        ModeArg::Lockstep => "lockstep",
-    };
-    let mut sim_args = vec!["--config".to_string(), config_file.path_str()];
-    if board {
-        require(&bin_dir, "crane-gts400")?;
-        children.spawn(&bin_dir, "crane-gts400", &sim_args)?;
-    } else {
-        sim_args.extend(["--mode".to_string(), sim_mode.to_string()]);
-        if mode == ModeArg::Lockstep {
-            sim_args.extend(["--ticks".to_string(), ticks.to_string()]);
-        }
-        require(&bin_dir, "crane-sim")?;
-        children.spawn(&bin_dir, "crane-sim", &sim_args)?;
-    }
-    children.spawn(
-        &bin_dir,
-        "crane-supervisor",
-        &["--config".to_string(), config_file.path_str()],
-    )?;
-    children.spawn(
-        &bin_dir,
-        "crane-controller",
-        &["--config".to_string(), config_file.path_str()],
-    )?;
-
-    // Up and connected: the simulator publishes, the supervisor judges, the controller
-    // answers and listens for set-points, and all three listen for requests.
-    let started = Instant::now();
-    while !(sensor.publishers() == 1
-        && command.publishers() == 1
-        && verdict.publishers() == 1
-        && setpoint.subscribers() >= 1
-        && requests.subscribers() >= if args.no_log { 3 } else { 4 })
-    {
-        children.check_alive()?;
-        if started.elapsed() > STARTUP_TIMEOUT {
-            return Err(Failure::Runtime(format!(
-                "the rig did not come up within {} s{}",
-                STARTUP_TIMEOUT.as_secs(),
-                children.stderr_tail()
-            )));
-        }
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    // In simulation `run` arms the supervisor itself; on the board only with --arm,
-    // otherwise it waits for an operator's `cranectl reset` (docs/safety.md, "Arming").
-    let arm = !args.no_arm && (!board || args.arm);
-    if arm && mode == ModeArg::Realtime {
-        arm_when_at_rest(&request_pub, &verdict_sub, &mut children)?;
-    } else if board && !args.no_arm {
-        eprintln!(
-            "waiting for the supervisor to be armed: `cranectl reset --prefix {prefix}` once \
-             the crane is at rest (cranectl run does not arm the board by itself)"
-        );
-        wait_until_armed(&verdict_sub, &mut children)?;
-    }
-    let target_m = config.control.target_m;
-    send(
-        "setpoint",
-        &setpoint_pub,
-        SetpointSample {
-            seq: 0,
-            stamp_ns: monotonic_ns(),
-            target_m,
-        },
-    )
-    .map_err(|e| Failure::Runtime(e.to_string()))?;
-    if mode == ModeArg::Lockstep {
-        if arm {
-            // Decided by the supervisor on sample 0, before its first verdict.
-            request(&request_pub, request_kind::RESET, process_kind::SUPERVISOR)?;
-        }
-        request(&request_pub, request_kind::START, process_kind::SIMULATOR)?;
-    }
-
-    // Watch until the move is over.
-    // On the board there is no truth: the sensors' readings are scored.
-    let scored = if config.runtime.io_process == "crane-gts400" {
+    // Scored on the board's readings (there is no truth), else on the simulator's truth.
+    let scored = if board {
         Scored::MeasuredState
     } else {
         Scored::TrueState
     };
-    let mut score = Score::new(&config, ticks, scored);
-    let mut stop_sent = false;
-    let mut last_progress = Instant::now();
-    let mut sensors = Vec::with_capacity(crane_ipc::channels::TICK_BUFFER);
-    loop {
-        // A controller restarted mid-run gets the set-point from this publisher's history.
-        let _ = iceoryx2::port::update_connections::UpdateConnections::update_connections(
-            &setpoint_pub,
-        );
-        // cranectl only watches: it polls rather than listening to `sensor-ready`, so
-        // the I/O process does not pay a wake-up of this process in every tick. Its
-        // buffer holds 2 s of samples.
-        std::thread::sleep(Duration::from_millis(1));
-        // Sensors first, then commands: command[k] is published before sensor[k + 1],
-        // so every command of the ticks just received is in by now.
-        sensors.clear();
-        drain("sensor", &sensor_sub, |s| sensors.push(s))
-            .map_err(|e| Failure::Runtime(e.to_string()))?;
-        drain("command", &command_sub, |c| score.command(c))
-            .map_err(|e| Failure::Runtime(e.to_string()))?;
-        for s in sensors.drain(..) {
-            score.sensor(s, &mut trajectory);
-            last_progress = Instant::now();
-        }
-        if score.finished() {
-            break;
-        }
-        if mode == ModeArg::Lockstep && score.counts.sensor_samples == 0 {
-            // The simulator may have opened its request channel after the first start
-            // was sent; a repeated start is harmless.
-            request(&request_pub, request_kind::START, process_kind::SIMULATOR)?;
-        }
-        drain("supervisor", &verdict_sub, |v| score.last_verdict = Some(v))
-            .map_err(|e| Failure::Runtime(e.to_string()))?;
-        if score.move_done() && !stop_sent {
-            // Real time: the move has run its duration; the next tick is the last.
-            let io = if board {
-                process_kind::GTS400
-            } else {
-                process_kind::SIMULATOR
-            };
-            request(&request_pub, request_kind::STOP, io)?;
-            stop_sent = true;
-        }
-        if let Some(failure) = children.exited_early() {
-            return Err(failure);
-        }
-        if last_progress.elapsed() > Duration::from_secs(30) {
-            return Err(Failure::Runtime(format!(
-                "no sensor sample for 30 s{}",
-                children.stderr_tail()
-            )));
-        }
-    }
-    // The supervisor judges the closing sample too: let its verdict be published
-    // before the others (the logger among them) are told to stop, so the run file has
-    // it. Bounded: a supervisor that has died is reported below, not waited for.
-    let closing = score.last_seq;
-    let until = Instant::now() + Duration::from_millis(500);
-    while score.last_verdict.map(|v| v.seq) < closing && Instant::now() < until {
-        drain("supervisor", &verdict_sub, |v| score.last_verdict = Some(v))
-            .map_err(|e| Failure::Runtime(e.to_string()))?;
-        std::thread::sleep(Duration::from_millis(1));
-    }
-    request(&request_pub, request_kind::STOP, 0)?;
-    let (processes, logger) = children.stop_all()?;
-    drain("supervisor", &verdict_sub, |v| score.last_verdict = Some(v))
-        .map_err(|e| Failure::Runtime(e.to_string()))?;
-    let mut counts = score.counts.clone();
-    if let Some(v) = score.last_verdict {
-        counts.supervisor_trips = v.trips;
-        counts.eq15_warnings = v.warnings;
-        counts.last_trip = (v.trip_seq != crane_ipc::NO_TICK).then(|| {
-            format!(
-                "tick {}: {}",
-                v.trip_seq,
-                safety::reason_text(v.last_reason, v.last_value, v.last_limit)
-            )
-        });
-    }
-    let start_m = score.start_m().unwrap_or(config.plant.initial.x_m);
-    let metrics = score.metrics();
-    let written = trajectory.finish()?;
-    if let Some((path, rows)) = written
-        && !args.json
-    {
-        println!("trajectory: {} ({rows} rows)", path.display());
-    }
-    Ok(RigOutcome {
-        mode: sim_mode,
-        prefix,
-        summary: RunSummary::new(&config, start_m, target_m, metrics, scored),
-        monitor: counts,
-        processes,
-        logger,
-    })
+    let lockstep_wait = Duration::from_millis(u64::from(config.runtime.lockstep_timeout_ms))
+        + Duration::from_secs(1);
+    let mut session = Session {
+        children: Children::new(TERM_TIMEOUT.max(lockstep_wait)),
+        request_wait: STOP_TIMEOUT.max(lockstep_wait),
+        args,
+        mode,
+        board,
+        io_kind: if board {
+            process_kind::GTS400
+        } else {
+            process_kind::SIMULATOR
+        },
+        ticks,
+        bin_dir,
+        shutdown,
+        config_path: config_file.path_str(),
+        config_file: Some(config_file),
+        run_id: run_id(),
+        sensor,
+        command,
+        verdict,
+        setpoint,
+        requests,
+        setpoint_pub,
+        request_pub,
+        monitor: Monitor {
+            sensor: sensor_sub,
+            command: command_sub,
+            verdict: verdict_sub,
+            score: Score::new(&config, ticks, scored),
+            trajectory,
+            sensors: Vec::with_capacity(crane_ipc::channels::TICK_BUFFER),
+            last_progress: Instant::now(),
+        },
+        interrupted: false,
+        stop_sent: false,
+        deaths: Vec::new(),
+        notes: Vec::new(),
+        config,
+        _rig: rig,
+    };
+    let result = session
+        .bring_up()
+        .and_then(|()| session.arm_and_start())
+        .and_then(|()| session.watch());
+    session.stop_in_order();
+    session.outcome(result)
 }
 
-/// The board without --arm: wait (up to ten minutes) for an operator's reset.
-fn wait_until_armed(
-    verdict_sub: &crane_ipc::Sub<crane_ipc::SupervisorSample>,
-    children: &mut Children,
-) -> Result<(), Failure> {
-    let started = Instant::now();
-    while started.elapsed() < Duration::from_secs(600) {
-        children.check_alive()?;
-        if safety::latest(verdict_sub, Duration::from_millis(100))?
-            .is_some_and(|v| v.state == crane_ipc::supervisor_state::ARMED)
+/// A run id for the logger (and so the run file's name): 8 hex digits from the time and
+/// cranectl's pid. cranectl names it so that it can find the file whatever the logger
+/// manages to say.
+fn run_id() -> String {
+    let ms = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_millis() as u64);
+    format!("{:08x}", ms as u32 ^ std::process::id().rotate_left(16))
+}
+
+/// A child that ended while the move still needed it.
+struct Death {
+    name: &'static str,
+    role: Role,
+    /// The newest sensor tick cranectl had seen when it noticed.
+    tick: Option<u64>,
+    status: Option<ExitStatus>,
+}
+
+/// cranectl's own subscribers, and what it made of the samples.
+struct Monitor {
+    sensor: Sub<SensorSample>,
+    command: Sub<CommandSample>,
+    verdict: Sub<SupervisorSample>,
+    score: Score,
+    trajectory: Trajectory,
+    sensors: Vec<SensorSample>,
+    last_progress: Instant,
+}
+
+impl Monitor {
+    /// Take in what has come. Sensors first, then commands: command[k] is published
+    /// before sensor[k + 1], so every command of the ticks just received is in by now.
+    fn poll(&mut self) -> Result<(), Failure> {
+        let sensors = &mut self.sensors;
+        sensors.clear();
+        drain("sensor", &self.sensor, |s| sensors.push(s)).map_err(ipc)?;
+        let score = &mut self.score;
+        drain("command", &self.command, |c| score.command(c)).map_err(ipc)?;
+        for s in self.sensors.drain(..) {
+            self.score.sensor(s, &mut self.trajectory);
+            self.last_progress = Instant::now();
+        }
+        let score = &mut self.score;
+        drain("supervisor", &self.verdict, |v| {
+            score.last_verdict = Some(v)
+        })
+        .map_err(ipc)?;
+        Ok(())
+    }
+}
+
+/// One `cranectl run`: the processes, the ports cranectl steers and watches the rig
+/// through, and what went wrong. Fields drop in order: the children first (stopped in
+/// order if anything is still running), the temporary configuration with them.
+struct Session<'a> {
+    children: Children,
+    /// How long a process gets after a stop request before SIGTERM.
+    request_wait: Duration,
+    args: &'a RigArgs,
+    mode: ModeArg,
+    board: bool,
+    /// The I/O process's `process_kind`.
+    io_kind: u32,
+    /// The ticks of the move.
+    ticks: u64,
+    bin_dir: PathBuf,
+    shutdown: Shutdown,
+    config_path: String,
+    /// Removed once every process has read it.
+    config_file: Option<TempConfig>,
+    run_id: String,
+    sensor: Channel<SensorSample>,
+    command: Channel<CommandSample>,
+    verdict: Channel<SupervisorSample>,
+    setpoint: Channel<SetpointSample>,
+    requests: Channel<RequestSample>,
+    setpoint_pub: Pub<SetpointSample>,
+    request_pub: Pub<RequestSample>,
+    monitor: Monitor,
+    interrupted: bool,
+    /// The I/O process was asked to stop at the end of the move.
+    stop_sent: bool,
+    deaths: Vec<Death>,
+    /// Other ways the run went wrong, in words.
+    notes: Vec<String>,
+    config: Config,
+    _rig: Rig,
+}
+
+impl Session<'_> {
+    /// Whether SIGINT, SIGTERM or SIGHUP has come (said once, on stderr).
+    fn interrupted(&mut self) -> bool {
+        if !self.interrupted && self.shutdown.requested() {
+            self.interrupted = true;
+            eprintln!("cranectl: interrupted: stopping the rig in order, the I/O process first");
+        }
+        self.interrupted
+    }
+
+    fn startup_timeout(&mut self, what: &str) -> Failure {
+        Failure::Runtime(format!(
+            "{what} did not come up within {} s{}",
+            STARTUP_TIMEOUT.as_secs(),
+            self.children.stderr_tail()
+        ))
+    }
+
+    /// Start the processes, the logger first, and wait until they are connected.
+    fn bring_up(&mut self) -> Result<(), Failure> {
+        let config = ["--config".to_string(), self.config_path.clone()];
+        if !self.args.no_log {
+            // First, so that it records from tick 0: its subscribers are in place before
+            // anything publishes.
+            let mut log_args = config.to_vec();
+            log_args.extend(["--run-id".to_string(), self.run_id.clone()]);
+            if let Some(dir) = &self.args.log_dir {
+                log_args.extend(["--dir".to_string(), dir.display().to_string()]);
+            }
+            self.children
+                .spawn(&self.bin_dir, "crane-logger", &log_args)?;
+            let started = Instant::now();
+            while self.sensor.subscribers() < 2
+                || self.verdict.subscribers() < 2
+                || self.command.subscribers() < 2
+            {
+                if self.interrupted() {
+                    return Ok(());
+                }
+                self.children.check_alive()?;
+                if started.elapsed() > STARTUP_TIMEOUT {
+                    return Err(self.startup_timeout("the logger"));
+                }
+                std::thread::sleep(Duration::from_millis(5));
+            }
+        }
+        let mut io_args = config.to_vec();
+        if self.board {
+            require(&self.bin_dir, "crane-gts400")?;
+            self.children
+                .spawn(&self.bin_dir, "crane-gts400", &io_args)?;
+        } else {
+            io_args.extend(["--mode".to_string(), mode_name(self.mode).to_string()]);
+            if self.mode == ModeArg::Lockstep {
+                io_args.extend(["--ticks".to_string(), self.ticks.to_string()]);
+            }
+            require(&self.bin_dir, "crane-sim")?;
+            self.children.spawn(&self.bin_dir, "crane-sim", &io_args)?;
+        }
+        self.children
+            .spawn(&self.bin_dir, "crane-supervisor", &config)?;
+        self.children
+            .spawn(&self.bin_dir, "crane-controller", &config)?;
+
+        // Up and connected: the simulator publishes, the supervisor judges, the controller
+        // answers and listens for set-points, and all three listen for requests.
+        let started = Instant::now();
+        while !(self.sensor.publishers() == 1
+            && self.command.publishers() == 1
+            && self.verdict.publishers() == 1
+            && self.setpoint.subscribers() >= 1
+            && self.requests.subscribers() >= if self.args.no_log { 3 } else { 4 })
         {
+            if self.interrupted() {
+                return Ok(());
+            }
+            self.children.check_alive()?;
+            if started.elapsed() > STARTUP_TIMEOUT {
+                return Err(self.startup_timeout("the rig"));
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        // Every process has read the configuration (they all join the rig after
+        // loading it): the file has done its work, and nothing can leave it behind now.
+        self.config_file = None;
+        Ok(())
+    }
+
+    /// Arm (as the mode and the flags say), send the set-point, and in lockstep start.
+    fn arm_and_start(&mut self) -> Result<(), Failure> {
+        if self.interrupted() {
             return Ok(());
         }
+        // In simulation `run` arms the supervisor itself; on the board only with --arm,
+        // otherwise it waits for an operator's `cranectl reset` (docs/safety.md, "Arming").
+        let args = self.args;
+        let arm = !args.no_arm && (!self.board || args.arm);
+        if arm && self.mode == ModeArg::Realtime {
+            if !self.arm_when_at_rest()? {
+                return Ok(());
+            }
+        } else if self.board && !args.no_arm {
+            eprintln!(
+                "waiting for the supervisor to be armed: `cranectl reset --prefix {}` once \
+                 the crane is at rest (cranectl run does not arm the board by itself)",
+                self.config.runtime.service_prefix
+            );
+            if !self.wait_until_armed()? {
+                return Ok(());
+            }
+        }
+        send(
+            "setpoint",
+            &self.setpoint_pub,
+            SetpointSample {
+                seq: 0,
+                stamp_ns: monotonic_ns(),
+                target_m: self.config.control.target_m,
+            },
+        )
+        .map_err(ipc)?;
+        if self.mode == ModeArg::Lockstep {
+            if arm {
+                // Decided by the supervisor on sample 0, before its first verdict.
+                request(
+                    &self.request_pub,
+                    request_kind::RESET,
+                    process_kind::SUPERVISOR,
+                )?;
+            }
+            request(
+                &self.request_pub,
+                request_kind::START,
+                process_kind::SIMULATOR,
+            )?;
+        }
+        Ok(())
     }
-    Err(Failure::Runtime(
-        "the supervisor was not armed within 10 minutes".into(),
-    ))
+
+    /// The board without --arm: wait (up to ten minutes) for an operator's reset;
+    /// `false` if interrupted first.
+    fn wait_until_armed(&mut self) -> Result<bool, Failure> {
+        let started = Instant::now();
+        while started.elapsed() < Duration::from_secs(600) {
+            if self.interrupted() {
+                return Ok(false);
+            }
+            self.children.check_alive()?;
+            if safety::latest(&self.monitor.verdict, Duration::from_millis(100))?
+                .is_some_and(|v| v.state == crane_ipc::supervisor_state::ARMED)
+            {
+                return Ok(true);
+            }
+        }
+        Err(Failure::Runtime(
+            "the supervisor was not armed within 10 minutes".into(),
+        ))
+    }
+
+    /// Real time: wait for the supervisor's first verdict, then reset it; a refusal (the
+    /// simulated crane is not at rest: a `[plant.initial]` swing, say) is retried until
+    /// the start-up timeout, then reported. `false` if interrupted first.
+    fn arm_when_at_rest(&mut self) -> Result<bool, Failure> {
+        let started = Instant::now();
+        loop {
+            if self.interrupted() {
+                return Ok(false);
+            }
+            self.children.check_alive()?;
+            let Some(baseline) = safety::latest(&self.monitor.verdict, Duration::from_millis(100))?
+            else {
+                if started.elapsed() > STARTUP_TIMEOUT {
+                    return Err(Failure::Runtime(format!(
+                        "no supervisor verdict within {} s{}",
+                        STARTUP_TIMEOUT.as_secs(),
+                        self.children.stderr_tail()
+                    )));
+                }
+                continue;
+            };
+            match safety::reset_supervisor(&self.request_pub, &self.monitor.verdict, &baseline)? {
+                safety::ResetOutcome::Armed(_) => return Ok(true),
+                safety::ResetOutcome::Refused(v) if started.elapsed() > STARTUP_TIMEOUT => {
+                    return Err(Failure::Runtime(format!(
+                        "the supervisor refused to arm: {}",
+                        safety::reason_text(v.refusal, v.refusal_value, v.refusal_limit)
+                    )));
+                }
+                safety::ResetOutcome::Refused(_) => std::thread::sleep(Duration::from_millis(50)),
+            }
+        }
+    }
+
+    /// Watch until the move is over: its closing sample, an interruption, or a fault
+    /// it cannot go on through.
+    fn watch(&mut self) -> Result<(), Failure> {
+        loop {
+            if self.interrupted() {
+                return Ok(());
+            }
+            // A controller restarted mid-run gets the set-point from this publisher's
+            // history.
+            let _ = iceoryx2::port::update_connections::UpdateConnections::update_connections(
+                &self.setpoint_pub,
+            );
+            // cranectl only watches: it polls rather than listening to `sensor-ready`, so
+            // the I/O process does not pay a wake-up of this process in every tick. Its
+            // buffer holds 2 s of samples.
+            std::thread::sleep(Duration::from_millis(1));
+            self.monitor.poll()?;
+            if self.monitor.score.finished() {
+                return Ok(());
+            }
+            if self.mode == ModeArg::Lockstep && self.monitor.score.counts.sensor_samples == 0 {
+                // The simulator may have opened its request channel after the first start
+                // was sent; a repeated start is harmless.
+                request(
+                    &self.request_pub,
+                    request_kind::START,
+                    process_kind::SIMULATOR,
+                )?;
+            }
+            if self.monitor.score.move_done() && !self.stop_sent {
+                // Real time: the move has run its duration; the next tick is the last.
+                request(&self.request_pub, request_kind::STOP, self.io_kind)?;
+                self.stop_sent = true;
+            }
+            if !self.reap()? {
+                return Ok(());
+            }
+            if self.monitor.last_progress.elapsed() > SILENCE_TIMEOUT {
+                self.notes.push(format!(
+                    "no sensor sample for {} s: cranectl stopped the rig{}",
+                    SILENCE_TIMEOUT.as_secs(),
+                    self.children.stderr_tail()
+                ));
+                return Ok(());
+            }
+        }
+    }
+
+    /// The children that ended during the move, recorded; whether the move goes on.
+    fn reap(&mut self) -> Result<bool, Failure> {
+        let mut go_on = true;
+        for (name, role, status) in self.children.reap() {
+            let tick = self.monitor.score.last_seq;
+            let at = tick.map_or("before the first tick".to_string(), |t| {
+                format!("at tick {t}")
+            });
+            match role {
+                Role::Io => {
+                    // Its closing sample may have come since the last look.
+                    self.monitor.poll()?;
+                    if status.is_some_and(|s| s.success()) && self.monitor.score.finished() {
+                        // Through its safe path (the end of a lockstep run, or a stop).
+                        self.children.ended_normally(name);
+                        if !self.stop_sent && !self.monitor.score.move_done() {
+                            self.notes.push(format!(
+                                "{name} stopped {at}, before the end of the move (a stop \
+                                 request or a signal from elsewhere)"
+                            ));
+                        }
+                    } else {
+                        self.deaths.push(Death {
+                            name,
+                            role,
+                            tick,
+                            status,
+                        });
+                    }
+                    go_on = false;
+                }
+                Role::Logger => self.deaths.push(Death {
+                    name,
+                    role,
+                    tick,
+                    status,
+                }),
+                Role::Controller | Role::Supervisor => {
+                    self.deaths.push(Death {
+                        name,
+                        role,
+                        tick,
+                        status,
+                    });
+                    if self.mode == ModeArg::Lockstep {
+                        // Every tick would wait runtime.lockstep_timeout_ms for it.
+                        self.notes.push(format!(
+                            "lockstep cannot run on without {name}: cranectl stopped the rig {at}"
+                        ));
+                        go_on = false;
+                    } else if role == Role::Controller && self.monitor.score.start.is_none() {
+                        self.notes.push(format!(
+                            "the move had not started when {name} died (no command after the \
+                             set-point): cranectl stopped the rig {at}"
+                        ));
+                        go_on = false;
+                    }
+                }
+            }
+        }
+        Ok(go_on)
+    }
+
+    /// Stop the rig in order: the I/O process first (stop request, SIGTERM, and SIGKILL
+    /// only after both went unanswered), then, once the supervisor has judged the
+    /// closing sample, the others. cranectl keeps reading the channels meanwhile.
+    fn stop_in_order(&mut self) {
+        let monitor = &mut self.monitor;
+        let mut poll = || {
+            let _ = monitor.poll();
+        };
+        self.children.stop_io(
+            Some(&self.request_pub),
+            self.io_kind,
+            self.request_wait,
+            &mut poll,
+        );
+        poll();
+        // The supervisor judges the closing sample too: let its verdict be published
+        // before the others (the logger among them) are told to stop, so the run file has
+        // it. Bounded: a supervisor that has died is reported, not waited for.
+        if self.children.running(Role::Supervisor) && self.monitor.score.final_seen {
+            let closing = self.monitor.score.last_seq;
+            let until = Instant::now() + Duration::from_millis(500);
+            while self.monitor.score.last_verdict.map(|v| v.seq) < closing && Instant::now() < until
+            {
+                let _ = self.monitor.poll();
+                std::thread::sleep(Duration::from_millis(1));
+            }
+        }
+        let monitor = &mut self.monitor;
+        let mut poll = || {
+            let _ = monitor.poll();
+        };
+        self.children
+            .stop_rest(Some(&self.request_pub), self.request_wait, &mut poll);
+        let _ = self.monitor.poll();
+    }
+
+    /// The run file: the logger's word for it, else the file named by its run id.
+    fn run_file(&self, logger: Option<&LoggerReport>) -> Option<String> {
+        if self.args.no_log {
+            return None;
+        }
+        if let Some(l) = logger {
+            return Some(l.path.clone());
+        }
+        let dir = self
+            .args
+            .log_dir
+            .clone()
+            .unwrap_or_else(|| self.config.logger.dir.clone());
+        let suffix = format!("-{}.cranerun", self.run_id);
+        std::fs::read_dir(&dir)
+            .ok()?
+            .filter_map(Result::ok)
+            .find(|e| e.file_name().to_string_lossy().ends_with(&suffix))
+            .map(|e| dir.join(e.file_name()).display().to_string())
+    }
+
+    /// What went wrong, in words.
+    fn problems(&mut self, ends: &[ChildEnd], run_file: Option<&str>) -> Vec<String> {
+        let mut out = Vec::new();
+        let deaths = std::mem::take(&mut self.deaths);
+        for d in &deaths {
+            let at = d.tick.map_or("before the first tick".to_string(), |t| {
+                format!("at tick {t}")
+            });
+            let status = status_text(d.status);
+            // What it logged last says why it stopped, unless a signal ended it.
+            let signalled = d.status.and_then(|s| s.signal()).is_some();
+            let log: String = if signalled {
+                String::new()
+            } else {
+                self.children
+                    .stderr_of(d.name, 4)
+                    .iter()
+                    .map(|l| format!("\n    {}: {l}", d.name))
+                    .collect()
+            };
+            out.push(match d.role {
+                Role::Logger => format!(
+                    "{} died during the run, {at} ({status}); the move went on without it \
+                     (the logger is not in the safety chain), but the run file {} has no end \
+                     record",
+                    d.name,
+                    run_file.unwrap_or("(not found)")
+                ),
+                Role::Controller => format!(
+                    "{} died during the run, {at} ({status}): no command from then on, the I/O \
+                     process held zero force{log}",
+                    d.name
+                ),
+                Role::Supervisor => format!(
+                    "{} died during the run, {at} ({status}): no verdict from then on, the I/O \
+                     process held its safe state (the dead-man){log}",
+                    d.name
+                ),
+                Role::Io => {
+                    format!(
+                        "{} ended during the run, {at} ({status}){}{log}",
+                        d.name,
+                        if signalled {
+                            ": killed by a signal, it could not put its output into the safe \
+                             state (on the board the DAC keeps its last value)"
+                        } else {
+                            ""
+                        }
+                    )
+                }
+            });
+        }
+        out.append(&mut self.notes);
+        let wait = self.request_wait.as_secs_f64();
+        let term = self.children.term_wait().as_secs_f64();
+        for e in ends {
+            let io = Role::of(e.process) == Role::Io;
+            match e.how {
+                How::Terminated => out.push(format!(
+                    "{} did not stop within {wait} s of the stop request: SIGTERM stopped it{}",
+                    e.process,
+                    if io { " (through its safe path)" } else { "" }
+                )),
+                How::Killed => out.push(format!(
+                    "{} did not stop within {wait} s of the stop request nor {term} s of \
+                     SIGTERM: cranectl killed it (SIGKILL){}",
+                    e.process,
+                    if io {
+                        "; its output was not put into the safe state by the software (on the \
+                         board the DAC keeps its last value)"
+                    } else {
+                        ""
+                    }
+                )),
+                How::Died | How::Stopped => {}
+            }
+        }
+        out
+    }
+
+    /// The outcome, once every process has ended; a start-up failure as the error, with
+    /// whatever else went wrong.
+    fn outcome(mut self, result: Result<(), Failure>) -> Result<RigOutcome, Failure> {
+        let (ends, processes, logger, mut unreported) = self.children.finish();
+        let run_file = self.run_file(logger.as_ref());
+        let mut problems = self.problems(&ends, run_file.as_deref());
+        problems.append(&mut unreported);
+        if let Err(failure) = result {
+            let with = |m: String| {
+                std::iter::once(m)
+                    .chain(problems.iter().cloned())
+                    .collect::<Vec<_>>()
+                    .join("\n  ")
+            };
+            return Err(match failure {
+                Failure::Input(m) => Failure::Input(with(m)),
+                Failure::Runtime(m) => Failure::Runtime(with(m)),
+            });
+        }
+        let Monitor {
+            score, trajectory, ..
+        } = self.monitor;
+        let mut counts = score.counts.clone();
+        if let Some(v) = score.last_verdict {
+            counts.supervisor_trips = v.trips;
+            counts.eq15_warnings = v.warnings;
+            counts.last_trip = (v.trip_seq != crane_ipc::NO_TICK).then(|| {
+                format!(
+                    "tick {}: {}",
+                    v.trip_seq,
+                    safety::reason_text(v.last_reason, v.last_value, v.last_limit)
+                )
+            });
+        }
+        let final_sample = score.final_seen;
+        let target_m = self.config.control.target_m;
+        let start_m = score.start_m().unwrap_or(self.config.plant.initial.x_m);
+        let scored = if self.board {
+            Scored::MeasuredState
+        } else {
+            Scored::TrueState
+        };
+        let metrics = score.metrics();
+        if let Some((path, rows)) = trajectory.finish()?
+            && !self.args.json
+        {
+            emit(&format!("trajectory: {} ({rows} rows)\n", path.display()));
+        }
+        Ok(RigOutcome {
+            mode: mode_name(self.mode),
+            prefix: self.config.runtime.service_prefix.clone(),
+            summary: RunSummary::new(&self.config, start_m, target_m, metrics, scored),
+            move_ticks: self.ticks,
+            monitor: counts,
+            processes,
+            logger,
+            run_file,
+            interrupted: self.interrupted,
+            final_sample,
+            children: ends,
+            problems,
+        })
+    }
 }
 
-/// Real time: wait for the supervisor's first verdict, then reset it; a refusal (the
-/// simulated crane is not at rest: a `[plant.initial]` swing, say) is retried until
-/// the start-up timeout, then reported.
-fn arm_when_at_rest(
-    request_pub: &crane_ipc::Pub<crane_ipc::RequestSample>,
-    verdict_sub: &crane_ipc::Sub<crane_ipc::SupervisorSample>,
-    children: &mut Children,
-) -> Result<(), Failure> {
-    let started = Instant::now();
-    loop {
-        children.check_alive()?;
-        let Some(baseline) = safety::latest(verdict_sub, Duration::from_millis(100))? else {
-            if started.elapsed() > STARTUP_TIMEOUT {
-                return Err(Failure::Runtime(format!(
-                    "no supervisor verdict within {} s{}",
-                    STARTUP_TIMEOUT.as_secs(),
-                    children.stderr_tail()
-                )));
-            }
-            continue;
-        };
-        match safety::reset_supervisor(request_pub, verdict_sub, &baseline)? {
-            safety::ResetOutcome::Armed(_) => return Ok(()),
-            safety::ResetOutcome::Refused(v) if started.elapsed() > STARTUP_TIMEOUT => {
-                return Err(Failure::Runtime(format!(
-                    "the supervisor refused to arm: {}",
-                    safety::reason_text(v.refusal, v.refusal_value, v.refusal_limit)
-                )));
-            }
-            safety::ResetOutcome::Refused(_) => std::thread::sleep(Duration::from_millis(50)),
-        }
+fn mode_name(mode: ModeArg) -> &'static str {
+    match mode {
+        ModeArg::Realtime => "realtime",
+        ModeArg::Lockstep => "lockstep",
     }
 }
 
@@ -529,7 +1002,8 @@ fn require(dir: &Path, bin: &str) -> Result<(), Failure> {
     }
 }
 
-/// The effective configuration in a file the child processes read; removed on drop.
+/// The effective configuration in a file the child processes read; removed on drop,
+/// which `cranectl run` lets happen as soon as every process has read it.
 struct TempConfig(PathBuf);
 
 impl TempConfig {
@@ -561,191 +1035,6 @@ impl Drop for TempConfig {
     }
 }
 
-/// One child process, its stdout (the report line) and stderr (its log) collected by
-/// reader threads.
-struct ChildProc {
-    name: &'static str,
-    child: Child,
-    stdout: mpsc::Receiver<String>,
-    stderr: mpsc::Receiver<String>,
-    stdout_lines: Vec<String>,
-    stderr_lines: Vec<String>,
-}
-
-impl ChildProc {
-    fn collect(&mut self) {
-        self.stdout_lines.extend(self.stdout.try_iter());
-        self.stderr_lines.extend(self.stderr.try_iter());
-    }
-}
-
-/// The child processes; killed on drop if still running, so a failed run leaves
-/// nothing behind.
-#[derive(Default)]
-struct Children(Vec<ChildProc>);
-
-fn reader(stream: impl std::io::Read + Send + 'static) -> mpsc::Receiver<String> {
-    let (tx, rx) = mpsc::channel();
-    std::thread::spawn(move || {
-        for line in BufReader::new(stream).lines().map_while(Result::ok) {
-            if tx.send(line).is_err() {
-                break;
-            }
-        }
-    });
-    rx
-}
-
-impl Children {
-    fn spawn(&mut self, dir: &Path, name: &'static str, args: &[String]) -> Result<(), Failure> {
-        let mut child = Command::new(dir.join(name))
-            .args(args)
-            .stdin(Stdio::null())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .map_err(|e| Failure::Runtime(format!("cannot start {name}: {e}")))?;
-        let (Some(out), Some(err)) = (child.stdout.take(), child.stderr.take()) else {
-            let _ = child.kill();
-            return Err(Failure::Runtime(format!("{name}: no pipe to its output")));
-        };
-        let stdout = reader(out);
-        let stderr = reader(err);
-        self.0.push(ChildProc {
-            name,
-            child,
-            stdout,
-            stderr,
-            stdout_lines: Vec::new(),
-            stderr_lines: Vec::new(),
-        });
-        Ok(())
-    }
-
-    fn stderr_tail(&mut self) -> String {
-        let mut out = String::new();
-        for c in &mut self.0 {
-            c.collect();
-            for line in c.stderr_lines.iter().rev().take(8).rev() {
-                out.push_str(&format!("\n  {}: {line}", c.name));
-            }
-        }
-        out
-    }
-
-    fn check_alive(&mut self) -> Result<(), Failure> {
-        match self.exited_early() {
-            Some(f) => Err(f),
-            None => Ok(()),
-        }
-    }
-
-    /// A child that exited while the run still needs it.
-    fn exited_early(&mut self) -> Option<Failure> {
-        let mut dead = None;
-        for c in &mut self.0 {
-            if let Ok(Some(status)) = c.child.try_wait() {
-                dead = Some((c.name, status));
-                break;
-            }
-        }
-        let (name, status) = dead?;
-        Some(Failure::Runtime(format!(
-            "{name} stopped during the run ({status}){}",
-            self.stderr_tail()
-        )))
-    }
-
-    /// Wait for every child to exit (they were asked to stop), then SIGTERM, then
-    /// SIGKILL; their report lines.
-    fn stop_all(&mut self) -> Result<(Vec<ProcessReport>, Option<LoggerReport>), Failure> {
-        let deadline = Instant::now() + STOP_TIMEOUT;
-        let mut reports = Vec::new();
-        let mut logger = None;
-        let mut problems = Vec::new();
-        for c in &mut self.0 {
-            let status = loop {
-                match c.child.try_wait() {
-                    Ok(Some(s)) => break Some(s),
-                    Ok(None) if Instant::now() < deadline => {
-                        std::thread::sleep(Duration::from_millis(5))
-                    }
-                    _ => break None,
-                }
-            };
-            let status = match status {
-                Some(s) => s,
-                None => {
-                    let _ = nix::sys::signal::kill(
-                        nix::unistd::Pid::from_raw(c.child.id() as i32),
-                        nix::sys::signal::Signal::SIGTERM,
-                    );
-                    std::thread::sleep(Duration::from_millis(500));
-                    let _ = c.child.kill();
-                    c.child
-                        .wait()
-                        .map_err(|e| Failure::Runtime(format!("{}: {e}", c.name)))?
-                }
-            };
-            // The reader threads end with the pipes; give them a moment.
-            let until = Instant::now() + Duration::from_secs(2);
-            loop {
-                c.collect();
-                let done = c.stdout_lines.iter().any(|l| {
-                    serde_json::from_str::<ProcessReport>(l).is_ok()
-                        || serde_json::from_str::<LoggerReport>(l).is_ok()
-                });
-                if done || Instant::now() > until {
-                    break;
-                }
-                std::thread::sleep(Duration::from_millis(5));
-            }
-            if c.name == "crane-logger" {
-                match c
-                    .stdout_lines
-                    .iter()
-                    .rev()
-                    .find_map(|l| serde_json::from_str::<LoggerReport>(l).ok())
-                {
-                    Some(r) if status.success() => logger = Some(r),
-                    _ => problems.push(format!("{} exited with {status}", c.name)),
-                }
-                continue;
-            }
-            match c
-                .stdout_lines
-                .iter()
-                .rev()
-                .find_map(|l| serde_json::from_str::<ProcessReport>(l).ok())
-            {
-                Some(r) if status.success() => reports.push(r),
-                _ => problems.push(format!("{} exited with {status}", c.name)),
-            }
-        }
-        if problems.is_empty() {
-            self.0.clear();
-            Ok((reports, logger))
-        } else {
-            Err(Failure::Runtime(format!(
-                "{}{}",
-                problems.join("; "),
-                self.stderr_tail()
-            )))
-        }
-    }
-}
-
-impl Drop for Children {
-    fn drop(&mut self) {
-        for c in &mut self.0 {
-            if let Ok(None) = c.child.try_wait() {
-                let _ = c.child.kill();
-                let _ = c.child.wait();
-            }
-        }
-    }
-}
-
 /// Scores the move from the samples as they come.
 pub(crate) struct Score {
     accumulator: MetricsAccumulator,
@@ -764,7 +1053,7 @@ pub(crate) struct Score {
     start_m: Option<f64>,
     final_seen: bool,
     pub(crate) counts: MonitorCounts,
-    last_verdict: Option<crane_ipc::SupervisorSample>,
+    last_verdict: Option<SupervisorSample>,
 }
 
 impl Score {
