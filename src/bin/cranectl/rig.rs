@@ -63,6 +63,9 @@ const STARTUP_TIMEOUT: Duration = Duration::from_secs(20);
 const STOP_TIMEOUT: Duration = Duration::from_secs(5);
 /// How long cranectl goes without a sensor sample before it stops the rig.
 const SILENCE_TIMEOUT: Duration = Duration::from_secs(30);
+/// Lockstep: this many ticks in a row without a command (each one waited the lockstep
+/// timeout) and the run is stopped: a controller that lives but does not answer.
+const LOCKSTEP_SILENT_TICKS: u32 = 5;
 
 /// Everything a run produced.
 #[derive(Debug, Serialize)]
@@ -341,6 +344,7 @@ pub fn execute(config: &Config, args: &RigArgs, mode: ModeArg) -> Result<RigOutc
             trajectory,
             sensors: Vec::with_capacity(crane_ipc::channels::TICK_BUFFER),
             last_progress: Instant::now(),
+            missed_in_a_row: 0,
         },
         interrupted: false,
         stop_sent: false,
@@ -385,6 +389,8 @@ struct Monitor {
     trajectory: Trajectory,
     sensors: Vec<SensorSample>,
     last_progress: Instant,
+    /// The newest sensor sample's count of ticks in a row without a fresh command.
+    missed_in_a_row: u32,
 }
 
 impl Monitor {
@@ -397,6 +403,7 @@ impl Monitor {
         let score = &mut self.score;
         drain("command", &self.command, |c| score.command(c)).map_err(ipc)?;
         for s in self.sensors.drain(..) {
+            self.missed_in_a_row = s.missed_in_a_row;
             self.score.sensor(s, &mut self.trajectory);
             self.last_progress = Instant::now();
         }
@@ -675,6 +682,19 @@ impl Session<'_> {
                 self.stop_sent = true;
             }
             if !self.reap()? {
+                return Ok(());
+            }
+            if self.mode == ModeArg::Lockstep
+                && self.monitor.missed_in_a_row >= LOCKSTEP_SILENT_TICKS
+            {
+                // Alive but not answering: every tick waits runtime.lockstep_timeout_ms,
+                // so the run would never end.
+                self.notes.push(format!(
+                    "lockstep: {} ticks in a row without an answer from the controller (each waited runtime.lockstep_timeout_ms): cranectl stopped the rig at tick {}{}",
+                    self.monitor.missed_in_a_row,
+                    self.monitor.score.last_seq.unwrap_or(0),
+                    self.children.stderr_tail()
+                ));
                 return Ok(());
             }
             if self.monitor.last_progress.elapsed() > SILENCE_TIMEOUT {
