@@ -11,16 +11,6 @@ use std::process::Command;
 use std::time::Duration;
 use support::*;
 
-/// The fake library cargo built next to the test binaries.
-fn fake_library() -> PathBuf {
-    let exe = std::env::current_exe().unwrap();
-    let deps = exe.parent().unwrap();
-    [deps.join("../libgts_fake.so"), deps.join("libgts_fake.so")]
-        .into_iter()
-        .find(|p| p.exists())
-        .expect("libgts_fake.so: `cargo test --workspace` builds it (cargo build -p gts-fake)")
-}
-
 /// A configuration layer for `crane-gts400` with `library` (and `extra`).
 fn board_config(name: &str, library: &str, extra: &str) -> PathBuf {
     let path = tmp(&format!("gts-{name}.toml"));

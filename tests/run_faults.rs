@@ -314,16 +314,6 @@ fn closed(run_file: &str) -> bool {
     report["closed"].as_bool().unwrap()
 }
 
-/// The fake board library cargo built (`cargo build -p gts-fake`).
-fn fake_library() -> PathBuf {
-    let exe = std::env::current_exe().unwrap();
-    let deps = exe.parent().unwrap();
-    [deps.join("../libgts_fake.so"), deps.join("libgts_fake.so")]
-        .into_iter()
-        .find(|p| p.exists())
-        .expect("libgts_fake.so: `cargo test --workspace` builds it (cargo build -p gts-fake)")
-}
-
 /// A logger SIGKILLed mid-move: a warning naming it, and nothing else changes. The move
 /// runs to its end, the simulator stops on the stop request with its closing sample
 /// (nobody SIGKILLs it), every other process reports, the run file is named and read

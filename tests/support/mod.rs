@@ -220,3 +220,14 @@ pub fn arm_once_answering(prefix: &str) {
     );
     ok(&cranectl(&["reset", "--prefix", prefix]));
 }
+
+/// The fake GTS-400 vendor library (`crates/gts-fake`) cargo built next to the test
+/// binaries.
+pub fn fake_library() -> std::path::PathBuf {
+    let exe = std::env::current_exe().unwrap();
+    let deps = exe.parent().unwrap();
+    [deps.join("../libgts_fake.so"), deps.join("libgts_fake.so")]
+        .into_iter()
+        .find(|p| p.exists())
+        .expect("libgts_fake.so: `cargo test --workspace` builds it (cargo build -p gts-fake)")
+}

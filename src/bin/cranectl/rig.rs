@@ -394,8 +394,8 @@ struct Monitor {
 }
 
 impl Monitor {
-    /// Take in what has come. Sensors first, then commands: command[k] is published
-    /// before sensor[k + 1], so every command of the ticks just received is in by now.
+    /// Take in what has come. Sensors first, then commands: `command[k]` is published
+    /// before `sensor[k + 1]`, so every command of the ticks just received is in by now.
     fn poll(&mut self) -> Result<(), Failure> {
         let sensors = &mut self.sensors;
         sensors.clear();
