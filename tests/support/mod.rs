@@ -223,7 +223,7 @@ pub fn arm_once_answering(prefix: &str) {
 
 /// The fake GTS-400 vendor library (`crates/gts-fake`) cargo built next to the test
 /// binaries.
-pub fn fake_library() -> std::path::PathBuf {
+pub fn fake_library() -> PathBuf {
     let exe = std::env::current_exe().unwrap();
     let deps = exe.parent().unwrap();
     [deps.join("../libgts_fake.so"), deps.join("libgts_fake.so")]
