@@ -464,6 +464,36 @@ impl Session<'_> {
         self.interrupted
     }
 
+    /// Lockstep: wait until the supervisor and the controller answer a report request,
+    /// that is, until both are in their loops.
+    fn wait_for_loops(&mut self) -> Result<(), Failure> {
+        let status = self
+            ._rig
+            .status()
+            .map_err(ipc)?
+            .subscriber(16)
+            .map_err(ipc)?;
+        let started = Instant::now();
+        let (mut supervisor, mut controller) = (false, false);
+        while !(supervisor && controller) {
+            if self.interrupted() {
+                return Ok(());
+            }
+            request(&self.request_pub, request_kind::REPORT, 0)?;
+            std::thread::sleep(Duration::from_millis(10));
+            drain("status", &status, |s: crane_ipc::StatusSample| {
+                supervisor |= s.process == process_kind::SUPERVISOR;
+                controller |= s.process == process_kind::CONTROLLER;
+            })
+            .map_err(ipc)?;
+            self.children.check_alive()?;
+            if started.elapsed() > STARTUP_TIMEOUT {
+                return Err(self.startup_timeout("the supervisor's and controller's loops"));
+            }
+        }
+        Ok(())
+    }
+
     fn startup_timeout(&mut self, what: &str) -> Failure {
         Failure::Runtime(format!(
             "{what} did not come up within {} s{}",
@@ -576,6 +606,11 @@ impl Session<'_> {
         )
         .map_err(ipc)?;
         if self.mode == ModeArg::Lockstep {
+            // Joined is not yet running: the supervisor and the controller answer a
+            // report request only from inside their loops (after their real-time
+            // set-up, which can take seconds on a loaded machine). Started before that,
+            // tick 0 could wait out the lockstep timeout for its verdict.
+            self.wait_for_loops()?;
             if arm {
                 // Decided by the supervisor on sample 0, before its first verdict.
                 request(
