@@ -428,20 +428,6 @@ fn a_killed_logger_loses_at_most_about_one_drain_period() {
     let _ = std::fs::remove_dir_all(dir);
 }
 
-/// The JSON line a logger prints when it stops (SIGTERM), and its exit code.
-fn stop_logger(procs: &mut Procs, i: usize) -> Value {
-    procs.signal(i, nix::sys::signal::Signal::SIGTERM);
-    let (_, child) = procs.0.remove(i);
-    let out = child.wait_with_output().unwrap();
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_str(String::from_utf8_lossy(&out.stdout).trim()).unwrap()
-}
-
 /// The records of `channel` in a `report --json` or the logger's counts.
 fn count(report: &Value, channel: &str) -> u64 {
     report["records"]
@@ -477,7 +463,7 @@ fn replay_of_a_record_without_commands_fails() {
     );
     procs.start("crane-sim", SIM, &["--prefix", &p]);
     wait_for_records(&dir, "alone", 300);
-    let log = stop_logger(&mut procs, logger);
+    let log = procs.terminate(logger);
     assert_eq!(log["records"]["command"], 0, "{log}");
     let file = file_of(&dir, "alone");
     let out = cranectl(&["replay", file.to_str().unwrap()]);
@@ -556,7 +542,7 @@ fn a_logger_short_of_disk_space_closes_the_file_and_counts_the_drops() {
     assert!(was_closed, "no end record after the disk filled");
     let size = std::fs::metadata(&file).unwrap().len();
     std::thread::sleep(Duration::from_millis(500)); // records that are dropped
-    let log = stop_logger(&mut procs, logger);
+    let log = procs.terminate(logger);
     assert_eq!(
         std::fs::metadata(&file).unwrap().len(),
         size,
@@ -637,7 +623,7 @@ fn report_scores_each_lifetime_of_a_restarted_io_process_on_its_own() {
     assert!(until(Duration::from_secs(20), || {
         watch.sensors().last().is_some_and(|s| s.seq > 4000)
     }));
-    let log = stop_logger(&mut procs, logger);
+    let log = procs.terminate(logger);
     assert_eq!(log["restarts"]["sensor"], 1, "{log}");
 
     let file = file_of(&dir, "restart");

@@ -87,6 +87,21 @@ impl Procs {
         let pid = nix::unistd::Pid::from_raw(self.0[i].1.id() as i32);
         nix::sys::signal::kill(pid, sig).expect("signal sent");
     }
+
+    /// SIGTERM process `i`, wait for it, check that it exited 0, and return the JSON
+    /// line it printed on stdout (its report).
+    pub fn terminate(&mut self, i: usize) -> serde_json::Value {
+        self.signal(i, nix::sys::signal::Signal::SIGTERM);
+        let (_, child) = self.0.remove(i);
+        let out = child.wait_with_output().unwrap();
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        serde_json::from_str(String::from_utf8_lossy(&out.stdout).trim()).unwrap()
+    }
 }
 
 impl Drop for Procs {
