@@ -1,5 +1,7 @@
 //! The per-tick path allocates nothing: sensor sample, every controller's step, plant
-//! advance. Checked with a counting global allocator.
+//! advance. Checked with a counting global allocator, on this thread only: the test
+//! harness's own threads allocate when they like (CI once saw 4 such allocations land in
+//! the window), and the tick runs entirely on the test's thread.
 
 use crane_config::{Config, ControllerKind};
 use crane_control::Setpoint;
@@ -16,13 +18,13 @@ fn a_tick_allocates_nothing_for_any_controller() {
         let mut crane = SimulatedCrane::new(cfg.plant_model(), cfg.plant.initial, &cfg.sensors);
         let mut ctl = cfg.control.build("test").expect("design");
         let setpoint = Setpoint { target_m: 0.4 };
-        let before = crane_alloc_count::total();
+        let before = crane_alloc_count::this_thread();
         for _ in 0..3000 {
             let m = crane.sample();
             let cmd = ctl.step(&m.estimate, &setpoint);
             crane.advance(cmd.force_n);
         }
-        let allocated = crane_alloc_count::total() - before;
+        let allocated = crane_alloc_count::this_thread() - before;
         assert_eq!(
             allocated, 0,
             "{kind}: {allocated} allocations in 3000 ticks"
