@@ -650,3 +650,136 @@ fn an_operator_estop_trips_at_once_and_status_shows_it() {
     assert!(text.contains("1 e-stops"), "{text}");
     alive(&mut procs, &[rig.sim, rig.supervisor, rig.controller]);
 }
+
+/// Supervised recovery on the default, undamped plant (no pivot damping: left alone,
+/// the payload swings for minutes): an operator's e-stop mid-move, a plain reset
+/// refused because the payload swings, `cranectl reset --recover --wait` that holds the
+/// trolley and damps the swing under the recovery's limits and ends armed within 10 s
+/// of plant time, then a normal move that settles at its target.
+#[test]
+fn a_trip_mid_move_on_the_undamped_plant_recovers_under_supervision_then_moves_again() {
+    let _one = one_rig_at_a_time();
+    let p = prefix("recover");
+    let mut procs = Procs::default();
+    let mut rec = Record::new(&p);
+    let rig = start_rig(&mut procs, &p, None);
+    ok(&rec.cranectl(&["move", "0.4", "--prefix", &p]));
+    rec.until_moving();
+    // Mid-move: the payload lags the accelerating trolley.
+    let moving_from = rec.last_seq();
+    rec.until_tick(moving_from + 400);
+    ok(&rec.cranectl(&["estop", "--prefix", &p]));
+    let trip = rec.trip_after(moving_from);
+    let tripped_at = trip.trip_seq;
+    // The brake stops the trolley; the payload swings on.
+    rec.until_tick(tripped_at + 1500);
+    let swing_after_trip = rec
+        .sensors
+        .iter()
+        .filter(|s| s.seq > tripped_at + 500)
+        .map(|s| s.theta_rad.abs())
+        .fold(0.0, f64::max);
+    assert!(
+        swing_after_trip > 1f64.to_radians(),
+        "the trip left the payload swinging {:.2} deg only",
+        swing_after_trip.to_degrees()
+    );
+    let out = rec.cranectl(&["reset", "--prefix", &p]);
+    assert_eq!(out.status.code(), Some(1), "a plain reset while it swings");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("not at rest") && err.contains("--recover"),
+        "{err}"
+    );
+
+    let out = rec.cranectl(&[
+        "reset",
+        "--recover",
+        "--wait",
+        "--timeout",
+        "30",
+        "--prefix",
+        &p,
+    ]);
+    let text = ok(&out);
+    assert!(
+        text.contains("RECOVERING") && text.contains("ARMED"),
+        "{text}"
+    );
+    let began = rec
+        .verdicts
+        .iter()
+        .find(|v| v.state == supervisor_state::RECOVERING)
+        .expect("a recovering verdict")
+        .seq;
+    let armed = rec
+        .verdicts
+        .iter()
+        .find(|v| v.seq > began && v.state == supervisor_state::ARMED)
+        .expect("armed after the recovery")
+        .seq;
+    let during: Vec<SensorSample> = rec
+        .sensors
+        .iter()
+        .filter(|s| s.seq > began + 1 && s.seq <= armed)
+        .copied()
+        .collect();
+    let peak_force = during
+        .iter()
+        .map(|s| s.applied_force_n.abs())
+        .fold(0.0, f64::max);
+    let peak_speed = during.iter().map(|s| s.v_m_per_s.abs()).fold(0.0, f64::max);
+    let drift = during
+        .iter()
+        .map(|s| (s.x_m - during[0].x_m).abs())
+        .fold(0.0, f64::max);
+    println!(
+        "recovery: e-stop at tick {tripped_at}, swing {:.2} deg after it; recovery from tick \
+         {began} to armed at tick {armed}: {} ticks; peak force {peak_force:.2} N, peak speed \
+         {peak_speed:.3} m/s, drift {:.1} mm",
+        swing_after_trip.to_degrees(),
+        armed - began,
+        drift * 1000.0
+    );
+    assert!(
+        armed - began <= 10_000,
+        "at rest and armed within 10 s of plant time"
+    );
+    assert!(peak_force <= 5.0 + 1e-9, "within recovery_max_force_n");
+    assert!(peak_speed <= 0.25, "within recovery_max_speed_m_per_s");
+    let other = rec
+        .verdicts
+        .iter()
+        .find(|v| v.seq > tripped_at && v.seq <= armed && v.trips != trip.trips);
+    assert!(
+        other.is_none(),
+        "no trip during the recovery: {other:?}, {trip:?}"
+    );
+    // The trip cancelled the move to 0.4 m: armed, the crane holds where it stands.
+    rec.until_tick(armed + 1000);
+    let held = rec.sensors.last().unwrap();
+    assert!(
+        (held.x_m - during.last().unwrap().x_m).abs() < 0.01,
+        "{held:?}"
+    );
+    // A normal move.
+    ok(&rec.cranectl(&["move", "0.2", "--prefix", &p]));
+    rec.until(
+        Duration::from_secs(30),
+        "the move to 0.2 m to settle",
+        |r| {
+            r.sensors.len() > 1000
+                && r.sensors[r.sensors.len() - 1000..].iter().all(|s| {
+                    (s.x_m - 0.2).abs() < 0.003
+                        && s.theta_rad.abs() < 0.2f64.to_radians()
+                        && s.flags & sensor_flags::SAFE_STATE == 0
+                })
+        },
+    );
+    let other = rec
+        .verdicts
+        .iter()
+        .find(|v| v.seq > tripped_at && v.trips != trip.trips);
+    assert!(other.is_none(), "no trip after the recovery: {other:?}");
+    alive(&mut procs, &[rig.sim, rig.supervisor, rig.controller]);
+}

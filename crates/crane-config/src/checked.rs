@@ -92,6 +92,8 @@ pub struct SupervisorConfig {
     pub limits: crane_envelope::Limits,
     /// When an operator's reset is accepted.
     pub reset: crane_envelope::ResetLimits,
+    /// The restricted mode of a supervised recovery (`cranectl reset --recover`).
+    pub recovery: crane_envelope::RecoveryLimits,
     /// The optional eq. (15) check (bounds from `[metrics]`): off, warn or trip.
     pub eq15: crane_envelope::Eq15Mode,
 }
@@ -325,6 +327,18 @@ pub struct ControlConfig {
     pub adaptive: AdaptiveParams,
     /// `planned-tracking` (its priors are `model` and `identified_friction`).
     pub tracking: TrackingParams,
+    /// The law of a supervised recovery: an LQR on `model` with these weights and the
+    /// `identified_friction` feed-forward, holding where the recovery began.
+    pub recovery: RecoveryLaw,
+}
+
+/// `[control.recovery]`: the LQR weights of the recovery law.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RecoveryLaw {
+    /// Diagonal of `Q` for `[x - x_hold, x_dot, theta, theta_dot]`.
+    pub q_diag: [f64; 4],
+    /// `R`.
+    pub r: f64,
 }
 
 impl ControlConfig {
@@ -358,6 +372,32 @@ impl ControlConfig {
             ),
         };
         Ok(Limited::new(law, ForceLimit::new(self.max_force_n)))
+    }
+
+    /// Build the law of a supervised recovery, limited to `max_force_n` (the
+    /// supervisor's `recovery_max_force_n`): the LQR of `[control.recovery]` on the
+    /// model, with the identified-friction feed-forward (without it the rail's Coulomb
+    /// friction swallows the small forces that damp the swing).
+    pub fn build_recovery(
+        &self,
+        source_name: &str,
+        max_force_n: f64,
+    ) -> Result<Limited<Lqr>, ConfigError> {
+        let gain = LqrGain::Riccati {
+            q_diag: self.recovery.q_diag,
+            r: self.recovery.r,
+        };
+        let ff = FrictionFeedForward {
+            identified: self.identified_friction,
+        };
+        let law = Lqr::new(&self.model, gain, Some(ff), self.period_s).map_err(|e| {
+            ConfigError::Design {
+                source_name: source_name.to_string(),
+                field: "control.recovery".to_string(),
+                message: e.to_string(),
+            }
+        })?;
+        Ok(Limited::new(law, ForceLimit::new(max_force_n)))
     }
 }
 
@@ -608,6 +648,7 @@ impl Checker {
         r: &RawSupervisor,
         model: &CraneParams,
         max_force_n: f64,
+        period_s: f64,
     ) -> SupervisorConfig {
         let rail_min_m = self.f("supervisor.rail_min_m", r.rail_min_m, POSITION);
         let rail_max_m = self.f("supervisor.rail_max_m", r.rail_max_m, POSITION);
@@ -678,6 +719,43 @@ impl Checker {
                 )
                 .to_radians(),
         };
+        let recovery = crane_envelope::RecoveryLimits {
+            max_force_n: self.f(
+                "supervisor.recovery_max_force_n",
+                r.recovery_max_force_n,
+                open_closed(0.0, 1.0e4),
+            ),
+            max_speed_m_per_s: self.f(
+                "supervisor.recovery_max_speed_m_per_s",
+                r.recovery_max_speed_m_per_s,
+                open_closed(0.0, 10.0),
+            ),
+            settle_ticks: (self.int(
+                "supervisor.recovery_settle_ms",
+                r.recovery_settle_ms,
+                1,
+                60_000,
+            ) as f64
+                * 1e-3
+                / period_s)
+                .round()
+                .max(1.0) as u64,
+            swing_margin_rad: self
+                .f(
+                    "supervisor.recovery_swing_margin_deg",
+                    r.recovery_swing_margin_deg,
+                    closed(0.0, 10.0),
+                )
+                .to_radians(),
+        };
+        // Against a valid force limit only (an invalid one is reported already).
+        if max_force_n > 0.0 && max_force_n.is_finite() && recovery.max_force_n > max_force_n {
+            self.other(
+                "supervisor.recovery_max_force_n",
+                value(recovery.max_force_n),
+                &format!("<= control.max_force_n = {}", bound(max_force_n)),
+            );
+        }
         let eq15 = match r.eq15.as_str() {
             "off" => crane_envelope::Eq15Mode::Off,
             "warn" => crane_envelope::Eq15Mode::Warn,
@@ -694,6 +772,7 @@ impl Checker {
         SupervisorConfig {
             limits,
             reset,
+            recovery,
             eq15,
         }
     }
@@ -1252,6 +1331,16 @@ pub(crate) fn validate(raw: &RawConfig, source_name: &str) -> Result<Config, Con
         smc,
         adaptive,
         tracking,
+        recovery: RecoveryLaw {
+            q_diag: std::array::from_fn(|i| {
+                c.f(
+                    &format!("control.recovery.q_diag[{i}]"),
+                    k.recovery.q_diag[i],
+                    WEIGHT,
+                )
+            }),
+            r: c.f("control.recovery.r", k.recovery.r, R_WEIGHT),
+        },
     };
     let rm = &raw.metrics;
     let metrics = MetricsConfig {
@@ -1298,7 +1387,12 @@ pub(crate) fn validate(raw: &RawConfig, source_name: &str) -> Result<Config, Con
         },
     };
     let runtime = c.runtime(&raw.runtime);
-    let supervisor = c.supervisor(&raw.supervisor, &control.model, control.max_force_n);
+    let supervisor = c.supervisor(
+        &raw.supervisor,
+        &control.model,
+        control.max_force_n,
+        control.period_s,
+    );
     let faults = c.faults(&raw.faults);
     let g = &raw.gts400;
     let index =

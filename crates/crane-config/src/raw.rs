@@ -167,6 +167,16 @@ pub struct RawControl {
     pub adaptive: RawAdaptive,
     pub planner: RawPlanner,
     pub tracking: RawTracking,
+    pub recovery: RawRecoveryLaw,
+}
+
+/// `[control.recovery]`: the law of a supervised recovery (an LQR design).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct RawRecoveryLaw {
+    pub q_diag: [f64; 4],
+    pub r: f64,
 }
 
 /// `[control.planner]`: the swing-limited path of `planned-tracking`.
@@ -317,6 +327,10 @@ pub struct RawSupervisor {
     pub reset_max_speed_m_per_s: f64,
     pub reset_max_swing_deg: f64,
     pub reset_max_swing_rate_deg_per_s: f64,
+    pub recovery_max_force_n: f64,
+    pub recovery_max_speed_m_per_s: f64,
+    pub recovery_settle_ms: i64,
+    pub recovery_swing_margin_deg: f64,
     pub eq15: String,
 }
 

@@ -314,6 +314,18 @@ fn whole_number_and_choice_fields_are_checked() {
             "control.planner.max_force_n = 40.0 is not allowed: 0 < value <= control.max_force_n = 30",
         ),
         (
+            "[supervisor]\nrecovery_max_force_n = 31.0",
+            "supervisor.recovery_max_force_n = 31.0 is not allowed: <= control.max_force_n = 30",
+        ),
+        (
+            "[supervisor]\nrecovery_settle_ms = 0",
+            "supervisor.recovery_settle_ms = 0 is not allowed",
+        ),
+        (
+            "[control.recovery]\nr = 0.0",
+            "control.recovery.r = 0.0 is not allowed",
+        ),
+        (
             "[control.planner]\nmax_swing_deg = 45.0",
             "control.planner.max_swing_deg = 45.0 is not allowed: 0 < value <= 30 (finite)",
         ),

@@ -26,6 +26,13 @@
 //! Optionally (off by default) the [`Latch`] also holds an armed crane to the paper's
 //! prescribed-performance envelope of eq. (15) from each new set-point on
 //! ([`Transient`]): a violation is then counted as a warning, or trips.
+//!
+//! After a trip the latch re-arms by an operator's reset once the crane is at rest, or,
+//! on an undamped rig where the payload would swing on for minutes, by a supervised
+//! recovery ([`Latch::recover`]): force is allowed again under tighter limits
+//! ([`RecoveryLimits`]) while the controller holds the trolley and damps the swing, with
+//! the whole envelope still checked, and the latch arms by itself once the crane has
+//! been at rest for a while.
 
 // Every check is `!(inside)` on purpose: the negated comparison is what makes NaN fail.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
@@ -132,6 +139,10 @@ pub enum Check {
     /// Two sensor samples further apart in time than allowed: the I/O process stalled
     /// (value and limit in ms).
     SensorStall,
+    /// Recovering: a force beyond the recovery's limit.
+    RecoveryForce,
+    /// Recovering: the trolley faster than the recovery's limit.
+    RecoverySpeed,
 }
 
 impl Check {
@@ -153,6 +164,8 @@ impl Check {
             Check::Eq15Swing => 13,
             Check::SensorRestart => 14,
             Check::SensorStall => 15,
+            Check::RecoveryForce => 16,
+            Check::RecoverySpeed => 17,
         }
     }
 
@@ -179,12 +192,14 @@ impl Check {
             Check::Eq15Swing => "eq. (15) swing bound",
             Check::SensorRestart => "I/O process restarted",
             Check::SensorStall => "I/O process stalled",
+            Check::RecoveryForce => "force limit of the recovery",
+            Check::RecoverySpeed => "speed limit of the recovery",
         }
     }
 }
 
 /// Every check.
-pub const ALL: [Check; 15] = [
+pub const ALL: [Check; 17] = [
     Check::NonFinite,
     Check::SensorRestart,
     Check::SensorGap,
@@ -200,6 +215,8 @@ pub const ALL: [Check; 15] = [
     Check::Force,
     Check::Eq15Position,
     Check::Eq15Swing,
+    Check::RecoveryForce,
+    Check::RecoverySpeed,
 ];
 
 /// A failed check: which, the offending value and the limit it broke.
@@ -238,7 +255,9 @@ pub enum Verdict {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Envelope {
     limits: Limits,
+    /// `(seq, stamp)` of the latest sample checked, and of the one before it.
     previous: Option<(u64, u64)>,
+    earlier: Option<(u64, u64)>,
 }
 
 /// `lo <= v <= hi`, false for NaN.
@@ -253,6 +272,7 @@ impl Envelope {
         Envelope {
             limits,
             previous: None,
+            earlier: None,
         }
     }
 
@@ -263,14 +283,46 @@ impl Envelope {
 
     /// Check one tick. Allocation-free; the first failing check is returned.
     pub fn check(&mut self, o: &Observation) -> Verdict {
+        self.check_with_swing_limit(o, self.limits.max_swing_rad)
+    }
+
+    /// [`Envelope::check`] with `max_swing_rad` in place of the limit's (a recovery that
+    /// began with the payload swinging wider).
+    pub fn check_with_swing_limit(&mut self, o: &Observation, max_swing_rad: f64) -> Verdict {
         let previous = self.previous.replace((o.seq, o.stamp_ns));
-        match self.first_violation(o, previous) {
+        self.earlier = previous;
+        match self.first_violation(o, previous, max_swing_rad) {
             Some(v) => Verdict::Outside(v),
             None => Verdict::Inside,
         }
     }
 
-    fn first_violation(&self, o: &Observation, previous: Option<(u64, u64)>) -> Option<Violation> {
+    /// The verdict the latest sample checked, `o`, would have had with `max_swing_rad`
+    /// as the swing limit (nothing remembered changes).
+    pub fn recheck_latest(&self, o: &Observation, max_swing_rad: f64) -> Verdict {
+        match self.first_violation(o, self.earlier, max_swing_rad) {
+            Some(v) => Verdict::Outside(v),
+            None => Verdict::Inside,
+        }
+    }
+
+    /// The swing amplitude the payload's state `(theta, theta_dot)` has as a free
+    /// pendulum, rad: the angle where its energy `g l (1 - cos theta) + (l theta_dot)^2 / 2`
+    /// would be all potential. `pi` for a state that would go over the top; NaN in,
+    /// NaN out.
+    pub fn swing_amplitude_rad(&self, theta_rad: f64, omega_rad_per_s: f64) -> f64 {
+        let l = &self.limits;
+        let cos_amplitude = theta_rad.cos()
+            - l.rope_length_m * omega_rad_per_s * omega_rad_per_s / (2.0 * l.gravity_m_per_s2);
+        cos_amplitude.clamp(-1.0, 1.0).acos()
+    }
+
+    fn first_violation(
+        &self,
+        o: &Observation,
+        previous: Option<(u64, u64)>,
+        max_swing_rad: f64,
+    ) -> Option<Violation> {
         let l = &self.limits;
         let out = |check, value, limit| {
             Some(Violation {
@@ -320,8 +372,8 @@ impl Envelope {
                 return out(Check::CommandStale, shown, l.max_command_age_ticks as f64);
             }
         }
-        if !within(o.theta_rad.abs(), 0.0, l.max_swing_rad) {
-            return out(Check::Swing, o.theta_rad, l.max_swing_rad);
+        if !within(o.theta_rad.abs(), 0.0, max_swing_rad) {
+            return out(Check::Swing, o.theta_rad, max_swing_rad);
         }
         let cos = o.theta_rad.cos();
         let x4 = l.gravity_m_per_s2 * o.omega_rad_per_s / (cos * cos);
@@ -451,8 +503,42 @@ pub enum TripCause {
 pub enum LatchState {
     /// Force may be applied.
     Armed,
+    /// Force may be applied within the recovery's limits, while the crane is brought to
+    /// rest; armed once it has been at rest long enough ([`Latch::recover`]).
+    Recovering,
     /// Safe state until an accepted reset.
     Tripped(TripCause),
+}
+
+/// The restricted mode of a supervised recovery.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RecoveryLimits {
+    /// `|u|` at most this while recovering (applied and commanded), N.
+    pub max_force_n: f64,
+    /// `|x_dot|` at most this while recovering, m/s; a recovery is only begun below it.
+    pub max_speed_m_per_s: f64,
+    /// Ticks in a row at rest (the [`ResetLimits`]) after which the latch arms.
+    pub settle_ticks: u64,
+    /// Added to the swing amplitude a recovery begins with, when that is beyond the
+    /// envelope's swing limit (the swing limit of the recovery), rad.
+    pub swing_margin_rad: f64,
+}
+
+/// Ticks after a recovery begins whose commands are not held to its force limit (only
+/// the applied force is): the controller learns of the recovery from the verdict of the
+/// tick it began at, and answers the next sample with the recovery law.
+pub const COMMAND_GRACE_TICKS: u64 = 3;
+
+/// A recovery under way.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Recovery {
+    /// The tick it began at.
+    since: u64,
+    /// The swing limit while it lasts: the envelope's, or the amplitude it began with
+    /// plus the margin if that is more.
+    max_swing_rad: f64,
+    /// The first tick of the current run of ticks at rest.
+    at_rest_since: Option<u64>,
 }
 
 /// When a reset is accepted: the state inside the envelope and the crane at rest.
@@ -476,6 +562,8 @@ pub enum ResetRefusal {
     NotAtRest(&'static str, f64, f64),
     /// No observation yet.
     NoObservation,
+    /// A recovery was asked of a latch built without [`RecoveryLimits`].
+    NoRecovery,
 }
 
 impl fmt::Display for ResetRefusal {
@@ -486,6 +574,7 @@ impl fmt::Display for ResetRefusal {
                 write!(f, "not at rest: {what} {value} above {limit}")
             }
             ResetRefusal::NoObservation => write!(f, "no sensor sample seen yet"),
+            ResetRefusal::NoRecovery => write!(f, "no recovery configured"),
         }
     }
 }
@@ -504,6 +593,9 @@ pub struct Latch {
     last: Option<(Observation, Verdict)>,
     trips: u64,
     last_trip: Option<(TripCause, u64)>,
+    recovery_limits: Option<RecoveryLimits>,
+    recovery: Option<Recovery>,
+    recoveries: u64,
 }
 
 impl Latch {
@@ -519,7 +611,16 @@ impl Latch {
             last: None,
             trips: 0,
             last_trip: None,
+            recovery_limits: None,
+            recovery: None,
+            recoveries: 0,
         }
+    }
+
+    /// The same latch with supervised recovery ([`Latch::recover`]) under `limits`.
+    pub fn with_recovery(mut self, limits: RecoveryLimits) -> Self {
+        self.recovery_limits = Some(limits);
+        self
     }
 
     /// The same latch with the eq. (15) check in `mode` (off: no check).
@@ -539,8 +640,15 @@ impl Latch {
     /// Judge one tick; a violation trips (and stays latched). While armed the eq. (15)
     /// check, if on, warns or trips too.
     pub fn observe(&mut self, o: &Observation) -> LatchState {
-        let verdict = self.envelope.check(o);
+        let swing_limit = self
+            .recovery
+            .map_or(self.envelope.limits.max_swing_rad, |r| r.max_swing_rad);
+        let verdict = self.envelope.check_with_swing_limit(o, swing_limit);
         self.last = Some((*o, verdict));
+        if self.state == LatchState::Recovering {
+            self.observe_recovering(o, verdict);
+            return self.state;
+        }
         if self.state != LatchState::Armed {
             return self.state;
         }
@@ -559,29 +667,64 @@ impl Latch {
         self.state
     }
 
-    /// Ticks the eq. (15) check failed in warn mode, and the latest such violation.
-    pub fn warnings(&self) -> (u64, Option<Violation>) {
-        (self.warnings, self.last_warning)
-    }
-
-    /// An operator e-stop: trips at once, whatever the state.
-    pub fn estop(&mut self) {
-        if self.state == LatchState::Armed {
-            self.trip(TripCause::EStop);
-        } else {
-            self.state = LatchState::Tripped(TripCause::EStop);
-        }
-    }
-
-    /// An operator reset: armed if the latest observation is inside the envelope and at
-    /// rest; otherwise refused, saying why. Resetting an armed latch is accepted.
-    pub fn reset(&mut self) -> Result<(), ResetRefusal> {
-        let Some((o, verdict)) = self.last else {
-            return Err(ResetRefusal::NoObservation);
+    /// A tick of a recovery: the envelope (with the recovery's swing limit) and the
+    /// recovery's force and speed limits trip; enough ticks at rest in a row arm.
+    fn observe_recovering(&mut self, o: &Observation, verdict: Verdict) {
+        let (Some(limits), Some(mut recovery)) = (self.recovery_limits, self.recovery) else {
+            return;
         };
-        if let Verdict::Outside(v) = verdict {
-            return Err(ResetRefusal::Outside(v));
+        // A command answering one of the first ticks of the recovery was computed before
+        // the controller could see it begin (by its configured law, toward the trip's
+        // set-point): the I/O process holds such a force at zero, and only the applied
+        // force is checked until the controller has had `COMMAND_GRACE_TICKS` to
+        // answer.
+        let commanded = match o.command {
+            Some((answers, f)) if answers > recovery.since + COMMAND_GRACE_TICKS => f,
+            _ => 0.0,
+        };
+        let violation = match verdict {
+            Verdict::Outside(v) => Some(v),
+            Verdict::Inside => {
+                let too_fast = !within(o.v_m_per_s.abs(), 0.0, limits.max_speed_m_per_s);
+                let force = [o.applied_force_n, commanded]
+                    .into_iter()
+                    .find(|f| !within(f.abs(), 0.0, limits.max_force_n));
+                if too_fast {
+                    Some(Violation {
+                        check: Check::RecoverySpeed,
+                        value: o.v_m_per_s,
+                        limit: limits.max_speed_m_per_s,
+                    })
+                } else {
+                    force.map(|f| Violation {
+                        check: Check::RecoveryForce,
+                        value: f,
+                        limit: limits.max_force_n,
+                    })
+                }
+            }
+        };
+        if let Some(v) = violation {
+            self.recovery = None;
+            self.trip(TripCause::Envelope(v));
+            return;
         }
+        if self.at_rest(o).is_ok() {
+            let since = *recovery.at_rest_since.get_or_insert(o.seq);
+            if o.seq.saturating_sub(since) + 1 >= limits.settle_ticks {
+                self.recovery = None;
+                self.recoveries += 1;
+                self.arm(o);
+                return;
+            }
+        } else {
+            recovery.at_rest_since = None;
+        }
+        self.recovery = Some(recovery);
+    }
+
+    /// `Ok` when `o` is at rest by the reset limits; otherwise which quantity is not.
+    fn at_rest(&self, o: &Observation) -> Result<(), ResetRefusal> {
         let r = &self.reset;
         for (what, value, limit) in [
             ("speed", o.v_m_per_s, r.max_speed_m_per_s),
@@ -592,11 +735,111 @@ impl Latch {
                 return Err(ResetRefusal::NotAtRest(what, value, limit));
             }
         }
+        Ok(())
+    }
+
+    /// Armed from where `o` finds the crane.
+    fn arm(&mut self, o: &Observation) {
         self.state = LatchState::Armed;
-        // A reset begins the transient anew from where the crane stands.
+        // Arming begins the transient anew from where the crane stands.
         if let Some((t, _)) = self.transient.as_mut() {
             t.restart(o.seq, o.x_m);
         }
+    }
+
+    /// An operator's supervised recovery: from a trip, force is allowed again under the
+    /// [`RecoveryLimits`] (the controller holds the trolley and damps the swing), and the
+    /// latch arms by itself after `settle_ticks` at rest. Accepted when the latest
+    /// observation is inside the envelope, or outside it only by its swing angle (an
+    /// undamped payload keeps swinging: the recovery's swing limit is then the
+    /// amplitude it begins with, plus the margin, and must not be exceeded), and the
+    /// trolley is below the recovery's speed limit. Armed or already recovering:
+    /// accepted, nothing changes.
+    pub fn recover(&mut self) -> Result<(), ResetRefusal> {
+        let Some(limits) = self.recovery_limits else {
+            return Err(ResetRefusal::NoRecovery);
+        };
+        let Some((o, verdict)) = self.last else {
+            return Err(ResetRefusal::NoObservation);
+        };
+        if matches!(self.state, LatchState::Armed | LatchState::Recovering) {
+            return Ok(());
+        }
+        let max_swing = self.envelope.limits.max_swing_rad;
+        let amplitude = self
+            .envelope
+            .swing_amplitude_rad(o.theta_rad, o.omega_rad_per_s);
+        let swing_limit = if amplitude > max_swing {
+            amplitude + limits.swing_margin_rad
+        } else {
+            max_swing
+        };
+        match verdict {
+            Verdict::Inside => {}
+            Verdict::Outside(v) if v.check == Check::Swing && v.value.abs() <= swing_limit => {
+                // Only the swing is beyond the limit: check the rest with the wider one.
+                if let Verdict::Outside(v) = self.envelope.recheck_latest(&o, swing_limit) {
+                    return Err(ResetRefusal::Outside(v));
+                }
+            }
+            Verdict::Outside(v) => return Err(ResetRefusal::Outside(v)),
+        }
+        if !within(o.v_m_per_s.abs(), 0.0, limits.max_speed_m_per_s) {
+            return Err(ResetRefusal::NotAtRest(
+                "speed",
+                o.v_m_per_s,
+                limits.max_speed_m_per_s,
+            ));
+        }
+        self.state = LatchState::Recovering;
+        self.recovery = Some(Recovery {
+            since: o.seq,
+            max_swing_rad: swing_limit,
+            at_rest_since: None,
+        });
+        Ok(())
+    }
+
+    /// The tick the recovery under way began at, and its swing limit, rad.
+    pub fn recovery(&self) -> Option<(u64, f64)> {
+        self.recovery.map(|r| (r.since, r.max_swing_rad))
+    }
+
+    /// Recoveries that ended armed.
+    pub fn recoveries(&self) -> u64 {
+        self.recoveries
+    }
+
+    /// Ticks the eq. (15) check failed in warn mode, and the latest such violation.
+    pub fn warnings(&self) -> (u64, Option<Violation>) {
+        (self.warnings, self.last_warning)
+    }
+
+    /// An operator e-stop: trips at once, whatever the state.
+    pub fn estop(&mut self) {
+        self.recovery = None;
+        if matches!(self.state, LatchState::Armed | LatchState::Recovering) {
+            self.trip(TripCause::EStop);
+        } else {
+            self.state = LatchState::Tripped(TripCause::EStop);
+        }
+    }
+
+    /// An operator reset: armed if the latest observation is inside the envelope and at
+    /// rest; otherwise refused, saying why. Resetting an armed latch is accepted; so is
+    /// resetting a recovering one at rest (it arms at once).
+    pub fn reset(&mut self) -> Result<(), ResetRefusal> {
+        let Some((o, verdict)) = self.last else {
+            return Err(ResetRefusal::NoObservation);
+        };
+        if let Verdict::Outside(v) = verdict {
+            return Err(ResetRefusal::Outside(v));
+        }
+        self.at_rest(&o)?;
+        if self.recovery.take().is_some() {
+            self.recoveries += 1;
+        }
+        self.arm(&o);
         Ok(())
     }
 

@@ -477,3 +477,228 @@ fn eq15_warns_or_trips_as_configured_and_restarts_on_reset() {
     assert_eq!(off.observe(&far(10)), LatchState::Armed);
     assert_eq!(off.warnings().0, 0);
 }
+
+const RECOVERY: RecoveryLimits = RecoveryLimits {
+    max_force_n: 5.0,
+    max_speed_m_per_s: 0.25,
+    settle_ticks: 3,
+    swing_margin_rad: 0.02,
+};
+
+/// A latch tripped by an e-stop at tick 1, the payload swinging through zero at
+/// `omega` rad/s at tick 2.
+fn tripped_swinging(omega: f64) -> Latch {
+    let mut latch = Latch::new(Envelope::new(LIMITS), RESET).with_recovery(RECOVERY);
+    latch.observe(&at_rest(0));
+    latch.reset().unwrap();
+    latch.observe(&at_rest(1));
+    latch.estop();
+    latch.observe(&Observation {
+        omega_rad_per_s: omega,
+        ..at_rest(2)
+    });
+    latch
+}
+
+#[test]
+fn a_recovery_allows_force_within_its_limits_and_arms_after_settling() {
+    let mut latch = tripped_swinging(0.3);
+    assert!(matches!(
+        latch.reset(),
+        Err(ResetRefusal::NotAtRest("swing rate", ..))
+    ));
+    assert_eq!(latch.recover(), Ok(()));
+    assert_eq!(latch.state(), LatchState::Recovering);
+    assert_eq!(latch.recovery(), Some((2, LIMITS.max_swing_rad)));
+    // Damping: force within the recovery's limit, still swinging.
+    let damping = Observation {
+        omega_rad_per_s: 0.1,
+        applied_force_n: 4.0,
+        command: Some((3, 4.5)),
+        v_m_per_s: 0.1,
+        ..at_rest(3)
+    };
+    assert_eq!(latch.observe(&damping), LatchState::Recovering);
+    // At rest for settle_ticks = 3 ticks in a row: armed on the third, not before.
+    assert_eq!(latch.observe(&at_rest(4)), LatchState::Recovering);
+    assert_eq!(latch.observe(&at_rest(5)), LatchState::Recovering);
+    assert_eq!(latch.observe(&at_rest(6)), LatchState::Armed);
+    assert_eq!(
+        (latch.recoveries(), latch.trips(), latch.recovery()),
+        (1, 1, None)
+    );
+}
+
+#[test]
+fn a_tick_away_from_rest_restarts_the_settling_count() {
+    let mut latch = tripped_swinging(0.3);
+    latch.recover().unwrap();
+    latch.observe(&at_rest(3));
+    latch.observe(&at_rest(4));
+    let moving = Observation {
+        v_m_per_s: 0.05,
+        ..at_rest(5)
+    };
+    assert_eq!(latch.observe(&moving), LatchState::Recovering);
+    assert_eq!(latch.observe(&at_rest(6)), LatchState::Recovering);
+    assert_eq!(latch.observe(&at_rest(7)), LatchState::Recovering);
+    assert_eq!(latch.observe(&at_rest(8)), LatchState::Armed);
+}
+
+#[test]
+fn a_recovery_trips_beyond_its_force_or_speed_limit_and_on_the_envelope() {
+    let cases: [(Observation, Check); 4] = [
+        (
+            Observation {
+                applied_force_n: 5.5,
+                ..at_rest(3)
+            },
+            Check::RecoveryForce,
+        ),
+        (
+            Observation {
+                command: Some((6, -6.0)),
+                ..at_rest(6)
+            },
+            Check::RecoveryForce,
+        ),
+        (
+            Observation {
+                v_m_per_s: -0.3,
+                ..at_rest(3)
+            },
+            Check::RecoverySpeed,
+        ),
+        (
+            Observation {
+                x_m: 0.65,
+                ..at_rest(3)
+            },
+            Check::RailHigh,
+        ),
+    ];
+    for (o, check) in cases {
+        let mut latch = tripped_swinging(0.3);
+        latch.recover().unwrap();
+        for seq in 3..o.seq {
+            latch.observe(&Observation {
+                v_m_per_s: 0.1,
+                ..at_rest(seq)
+            });
+        }
+        let LatchState::Tripped(TripCause::Envelope(v)) = latch.observe(&o) else {
+            panic!("{o:?} did not trip the recovery");
+        };
+        assert_eq!(v.check, check, "{o:?}");
+        assert_eq!((latch.trips(), latch.recovery()), (2, None));
+    }
+    // A command of before the controller could know of the recovery is not held to its
+    // limit (the I/O process does not apply it); its applied force would be.
+    let mut latch = tripped_swinging(0.3);
+    latch.recover().unwrap();
+    let early = Observation {
+        command: Some((2 + COMMAND_GRACE_TICKS, -6.0)),
+        ..at_rest(2 + COMMAND_GRACE_TICKS)
+    };
+    assert_eq!(latch.observe(&early), LatchState::Recovering);
+    // An e-stop ends a recovery too.
+    let mut latch = tripped_swinging(0.3);
+    latch.recover().unwrap();
+    latch.estop();
+    assert_eq!(latch.state(), LatchState::Tripped(TripCause::EStop));
+    assert_eq!(latch.recovery(), None);
+}
+
+#[test]
+fn a_recovery_is_refused_outside_the_envelope_too_fast_or_unconfigured() {
+    let mut latch = tripped_swinging(0.3);
+    latch.observe(&Observation {
+        hardware_stop: 1,
+        ..at_rest(3)
+    });
+    assert!(
+        matches!(latch.recover(), Err(ResetRefusal::Outside(v)) if v.check == Check::HardwareStop)
+    );
+    latch.observe(&Observation {
+        v_m_per_s: 0.3,
+        ..at_rest(4)
+    });
+    assert_eq!(
+        latch.recover(),
+        Err(ResetRefusal::NotAtRest("speed", 0.3, 0.25))
+    );
+    assert!(matches!(latch.state(), LatchState::Tripped(_)));
+    let mut plain = Latch::new(Envelope::new(LIMITS), RESET);
+    plain.observe(&at_rest(0));
+    assert_eq!(plain.recover(), Err(ResetRefusal::NoRecovery));
+}
+
+#[test]
+fn a_swing_beyond_the_limit_is_recovered_within_the_amplitude_it_began_with() {
+    // Tripped on the swing, which goes on (an undamped payload): 0.25 rad against the
+    // 0.2 rad limit, caught on the way down.
+    let mut latch = Latch::new(Envelope::new(LIMITS), RESET).with_recovery(RECOVERY);
+    latch.observe(&at_rest(0));
+    latch.reset().unwrap();
+    let wide = |seq, theta_rad, omega_rad_per_s| Observation {
+        theta_rad,
+        omega_rad_per_s,
+        ..at_rest(seq)
+    };
+    assert!(matches!(
+        latch.observe(&wide(1, 0.25, 0.0)),
+        LatchState::Tripped(_)
+    ));
+    latch.observe(&wide(2, 0.22, -0.5));
+    let amplitude = Envelope::new(LIMITS).swing_amplitude_rad(0.22, -0.5);
+    assert!(amplitude > 0.22 && amplitude < 0.3, "{amplitude}");
+    assert_eq!(latch.recover(), Ok(()));
+    let (_, limit) = latch.recovery().unwrap();
+    assert!((limit - (amplitude + 0.02)).abs() < 1e-12);
+    // Swinging beyond the envelope's limit but within the recovery's: on it goes.
+    assert_eq!(latch.observe(&wide(3, -0.21, 0.0)), LatchState::Recovering);
+    // Wider than it began: trips.
+    let LatchState::Tripped(TripCause::Envelope(v)) = latch.observe(&wide(4, limit + 0.01, 0.0))
+    else {
+        panic!("a growing swing did not trip");
+    };
+    assert_eq!((v.check, v.limit), (Check::Swing, limit));
+    // A swing beyond the limit with a rail violation as well: refused on the rail.
+    let mut latch = Latch::new(Envelope::new(LIMITS), RESET).with_recovery(RECOVERY);
+    latch.observe(&Observation {
+        x_m: 0.65,
+        ..wide(0, 0.22, -0.5)
+    });
+    assert!(matches!(latch.recover(), Err(ResetRefusal::Outside(v)) if v.check == Check::RailHigh));
+}
+
+proptest! {
+    /// Whatever a recovery sees, the latch is never armed or recovering on a tick whose
+    /// state the recovery's limits or the envelope forbid.
+    #[test]
+    fn a_recovery_never_passes_a_state_its_limits_forbid(
+        steps in proptest::collection::vec(
+            (-0.3f64..0.3, -0.5f64..0.5, -0.3f64..0.3, -1.0f64..1.0, -8.0f64..8.0), 1..40),
+    ) {
+        let mut latch = tripped_swinging(0.3);
+        latch.recover().unwrap();
+        for (i, (x, v, theta, omega, u)) in steps.into_iter().enumerate() {
+            let o = Observation {
+                x_m: x, v_m_per_s: v, theta_rad: theta, omega_rad_per_s: omega,
+                applied_force_n: u, command: Some((3 + i as u64, u)),
+                ..at_rest(3 + i as u64)
+            };
+            let state = latch.observe(&o);
+            if !matches!(state, LatchState::Tripped(_)) {
+                prop_assert!(v.abs() <= RECOVERY.max_speed_m_per_s);
+                prop_assert!(u.abs() <= RECOVERY.max_force_n);
+                prop_assert!(theta.abs() <= LIMITS.max_swing_rad);
+                prop_assert!((LIMITS.rail_min_m..=LIMITS.rail_max_m).contains(&x));
+            }
+            if matches!(state, LatchState::Tripped(_)) {
+                prop_assert_eq!(latch.recovery(), None);
+                break;
+            }
+        }
+    }
+}

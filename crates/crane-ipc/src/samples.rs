@@ -53,8 +53,12 @@ pub mod command_flags {
     pub const NON_FINITE: u32 = 1 << 1;
     /// The state left the domain of the adaptive law's transforms.
     pub const ENVELOPE_LOST: u32 = 1 << 2;
-    /// The controller has no set-point from an operator yet and holds its first position.
+    /// The controller has no set-point from an operator yet and holds its first position,
+    /// or holds where the crane was re-armed after a trip.
     pub const HOLDING: u32 = 1 << 3;
+    /// A supervised recovery: the recovery law holds the position and damps the swing,
+    /// its force within the recovery's limit.
+    pub const RECOVERING: u32 = 1 << 4;
 }
 
 /// [`SensorSample::applied_command_seq`] when no command was applied.
@@ -151,6 +155,20 @@ pub mod supervisor_state {
     pub const TRIPPED: u32 = 0;
     /// Force may be applied.
     pub const ARMED: u32 = 1;
+    /// A supervised recovery (`cranectl reset --recover`): force may be applied within
+    /// `supervisor.recovery_max_force_n` while the crane is brought to rest; armed by
+    /// itself once at rest.
+    pub const RECOVERING: u32 = 2;
+
+    /// The state's name, as operators read it.
+    pub fn name(state: u32) -> &'static str {
+        match state {
+            TRIPPED => "tripped",
+            ARMED => "armed",
+            RECOVERING => "recovering",
+            _ => "unknown",
+        }
+    }
 }
 
 /// Why the supervisor tripped ([`SupervisorSample::reason`], `last_reason`) or refused a
@@ -171,6 +189,8 @@ pub mod trip_reason {
     pub const NOT_AT_REST_SWING_RATE: u32 = 202;
     /// Refusal: no sensor sample seen yet.
     pub const NO_OBSERVATION: u32 = 203;
+    /// Refusal: a recovery asked of a supervisor without one.
+    pub const NO_RECOVERY: u32 = 204;
 }
 
 /// [`SupervisorSample::trip_seq`] when there was no trip.
@@ -209,7 +229,7 @@ pub struct SupervisorSample {
     pub refusal_value: f64,
     /// The latest refused reset's limit.
     pub refusal_limit: f64,
-    /// Resets accepted.
+    /// Resets and recoveries accepted.
     pub resets: u32,
     /// Resets refused.
     pub refusals: u32,
@@ -248,6 +268,8 @@ pub mod request_kind {
     pub const RESET: u32 = 4;
     /// Publish a [`super::StatusSample`] with the timing percentiles.
     pub const REPORT: u32 = 5;
+    /// Begin a supervised recovery from a trip (`cranectl reset --recover`).
+    pub const RECOVER: u32 = 6;
 }
 
 /// Operator requests from `cranectl`.

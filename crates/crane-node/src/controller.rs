@@ -6,18 +6,23 @@
 //! - `poll`: an own absolute schedule on the I/O process's tick grid, `poll_offset_us`
 //!   behind it, reading whatever sample is there.
 //!
-//! Until an operator sends a set-point the law holds the trolley where the first sample
-//! found it. Each sample's `seq` is checked: samples it never saw are counted.
+//! What it works to follows the supervisor's verdicts ([`crate::intent`]): until an
+//! operator sends a set-point the law holds the trolley where the first sample found
+//! it; a trip cancels the move; while the supervisor is "recovering" the recovery law
+//! (`[control.recovery]`, limited to `supervisor.recovery_max_force_n`) holds where the
+//! recovery began and damps the swing. Each sample's `seq` is checked: samples it never
+//! saw are counted.
 
 use crate::common::{
     Counters, NodeError, ProcessReport, Requests, join, realtime_config, requests, scheduling,
     status_sample,
 };
+use crate::intent::{Intent, Law, Supervision, SupervisorMode};
 use crane_config::{Config, WakeMode};
 use crane_control::Setpoint;
 use crane_ipc::{
-    CommandSample, RequestSample, SensorSample, command_flags, drain, notify, process_kind, send,
-    wait,
+    CommandSample, RequestSample, SensorSample, SupervisorSample, command_flags, drain, notify,
+    process_kind, send, supervisor_state, wait,
 };
 use crane_plant::State;
 use crane_tick::{Shutdown, Ticker, TimingStats, enter_realtime, monotonic_ns};
@@ -34,12 +39,17 @@ pub fn run_controller(config: &Config, shutdown: &Shutdown) -> Result<ProcessRep
         .control
         .build(&config.source_name)
         .map_err(|e| NodeError::Config(e.to_string()))?;
+    let mut recovery_law = config
+        .control
+        .build_recovery(&config.source_name, config.supervisor.recovery.max_force_n)
+        .map_err(|e| NodeError::Config(e.to_string()))?;
     let (rig, cleanup) = join(&rt.service_prefix, process)?;
     let command_pub = rig.command()?.publisher(&rig)?;
     let sensor_sub = rig.sensor()?.subscriber(4)?;
     let ready = rig.sensor_ready()?.listener()?;
     let answer = rig.answer()?.notifier()?;
     let setpoint_sub = rig.setpoint()?.subscriber(16)?;
+    let verdict_sub = rig.supervisor()?.subscriber(16)?;
     let request_sub = rig.request()?.subscriber(16)?;
     let status_pub = rig.status()?.publisher(&rig)?;
 
@@ -60,8 +70,8 @@ pub fn run_controller(config: &Config, shutdown: &Shutdown) -> Result<ProcessRep
     let mut steps: u64 = 0;
     let mut lost: u64 = 0;
     let mut last: Option<SensorSample> = None;
-    let mut target: Option<f64> = None;
-    let mut hold_at: Option<f64> = None;
+    let mut intent = Intent::new();
+    let mut verdict: Option<Supervision> = None;
 
     crate::service::ready();
     while !shutdown.requested() {
@@ -108,7 +118,7 @@ pub fn run_controller(config: &Config, shutdown: &Shutdown) -> Result<ProcessRep
                 );
                 law.reset();
                 last = None;
-                hold_at = None;
+                intent.restart();
             } else {
                 continue; // poll mode: no new sample this period
             }
@@ -131,9 +141,12 @@ pub fn run_controller(config: &Config, shutdown: &Shutdown) -> Result<ProcessRep
             continue; // the I/O process is closing: it waits for no answer
         }
 
-        drain("setpoint", &setpoint_sub, |s| target = Some(s.target_m))?;
-        let holding = target.is_none();
-        let x_d = target.unwrap_or_else(|| *hold_at.get_or_insert(sample.x_m));
+        drain("setpoint", &setpoint_sub, |s| intent.set_target(s.target_m))?;
+        drain("supervisor", &verdict_sub, |v| {
+            verdict = Some(supervision(&v))
+        })?;
+        let plan = intent.plan(sample.x_m, verdict);
+        let x_d = plan.target_m;
         let measured = State {
             x_m: sample.x_m,
             v_m_per_s: sample.v_m_per_s,
@@ -144,7 +157,21 @@ pub fn run_controller(config: &Config, shutdown: &Shutdown) -> Result<ProcessRep
         // safe state): the model-based laws predict with it.
         law.observe_applied(sample.applied_force_n);
         let t0 = monotonic_ns();
-        let c = law.step(&measured, &Setpoint { target_m: x_d });
+        let setpoint = Setpoint { target_m: x_d };
+        let c = match plan.law {
+            Law::Configured => {
+                if plan.reset_law {
+                    law.reset();
+                }
+                law.step(&measured, &setpoint)
+            }
+            Law::Recovery => {
+                if plan.reset_law {
+                    recovery_law.reset();
+                }
+                recovery_law.step(&measured, &setpoint)
+            }
+        };
         let t1 = monotonic_ns();
         let d = &c.diagnostics;
         let mut flags = 0;
@@ -157,8 +184,11 @@ pub fn run_controller(config: &Config, shutdown: &Shutdown) -> Result<ProcessRep
         if d.envelope_lost {
             flags |= command_flags::ENVELOPE_LOST;
         }
-        if holding {
+        if plan.holding {
             flags |= command_flags::HOLDING;
+        }
+        if plan.law == Law::Recovery {
+            flags |= command_flags::RECOVERING;
         }
         let compute_ns = t1 - t0;
         send(
@@ -200,6 +230,18 @@ pub fn run_controller(config: &Config, shutdown: &Shutdown) -> Result<ProcessRep
         cleanup.removed,
         stats.summary(),
     ))
+}
+
+/// What the controller needs of a verdict.
+fn supervision(v: &SupervisorSample) -> Supervision {
+    Supervision {
+        state: match v.state {
+            supervisor_state::ARMED => SupervisorMode::Armed,
+            supervisor_state::RECOVERING => SupervisorMode::Recovering,
+            _ => SupervisorMode::Tripped,
+        },
+        trips: v.trips,
+    }
 }
 
 /// Operator requests for the controller; `true` on `stop`.

@@ -6,16 +6,17 @@
 //!
 //! 1. **hardware stop**: an e-stop input, a limit switch or a drive alarm in this tick's
 //!    reading puts the output into its safe state in this same tick;
-//! 2. **the dead-man**: so does a supervisor verdict that is not "armed", is missing,
-//!    answers a tick `verdict_staleness_ticks` or more ago, or (on the wall clock) was
-//!    published more than `max_answer_age` ago;
+//! 2. **the dead-man**: so does a supervisor verdict that is neither "armed" nor
+//!    "recovering", is missing, answers a tick `verdict_staleness_ticks` or more ago, or
+//!    (on the wall clock) was published more than `max_answer_age` ago;
 //! 3. **a late tick**: on the wall clock, a tick decided more than `max_tick_lateness`
 //!    after its deadline applies no force (a stalled I/O process must not resume with
 //!    the force of before the stall);
 //! 4. **the command**: otherwise the newest command is applied if it answers one of the
 //!    last `staleness_ticks` ticks, was published at most `max_answer_age` ago (wall
-//!    clock), and its force is finite and within the limit ([`CommandGate`]); if not,
-//!    zero force.
+//!    clock), and its force is finite and within the limit ([`CommandGate`]), which
+//!    while the supervisor is "recovering" is the recovery's lower one; if not, zero
+//!    force.
 //!
 //! Lockstep runs have no wall clock to speak of ([`Clock`] is `None`): only the tick
 //! counts apply there.
@@ -31,6 +32,17 @@ pub struct Clock {
     pub now_ns: u64,
 }
 
+/// What a supervisor verdict allows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Permit {
+    /// Tripped (or a state this build does not know): no force.
+    None,
+    /// Armed: force within the limit.
+    Armed,
+    /// A supervised recovery: force within the recovery's limit.
+    Recovering,
+}
+
 /// The newest supervisor verdict seen.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct VerdictSeen {
@@ -38,8 +50,8 @@ pub struct VerdictSeen {
     pub seq: u64,
     /// When it was published, CLOCK_MONOTONIC ns.
     pub stamp_ns: u64,
-    /// Its state is "armed".
-    pub armed: bool,
+    /// What its state allows.
+    pub permit: Permit,
 }
 
 /// The newest command seen.
@@ -94,6 +106,8 @@ pub enum HeldZeroBecause {
     CommandStaleTime,
     /// The command's force is not finite or beyond the limit.
     Rejected,
+    /// Recovering: the command's force is beyond the recovery's limit.
+    BeyondRecoveryLimit,
 }
 
 /// The decision of one tick.
@@ -122,6 +136,7 @@ pub struct FailSafe {
     verdict_staleness_ticks: u64,
     max_answer_age_ns: u64,
     max_tick_lateness_ns: u64,
+    recovery_max_force_n: f64,
 }
 
 impl FailSafe {
@@ -141,7 +156,15 @@ impl FailSafe {
             verdict_staleness_ticks: u64::from(verdict_staleness_ticks.max(1)),
             max_answer_age_ns,
             max_tick_lateness_ns,
+            recovery_max_force_n: 0.0,
         }
+    }
+
+    /// The same rule with forces up to `max_force_n` while the supervisor is
+    /// "recovering" (without it, a recovering verdict allows no force).
+    pub fn with_recovery_limit(mut self, max_force_n: f64) -> Self {
+        self.recovery_max_force_n = max_force_n;
+        self
     }
 
     /// The decision for `i`.
@@ -156,7 +179,7 @@ impl FailSafe {
         } else {
             match i.verdict {
                 None => Some(SafeBecause::NoVerdict),
-                Some(v) if !v.armed => Some(SafeBecause::Tripped),
+                Some(v) if v.permit == Permit::None => Some(SafeBecause::Tripped),
                 Some(v) if v.seq > i.tick || i.tick - v.seq >= self.verdict_staleness_ticks => {
                     Some(SafeBecause::VerdictStaleTicks)
                 }
@@ -170,10 +193,13 @@ impl FailSafe {
         let gated = self
             .gate
             .choose(i.tick, i.command.map(|c| (c.seq, c.force_n)));
+        let recovering = i.verdict.is_some_and(|v| v.permit == Permit::Recovering);
         let held_zero = if late {
             Some(HeldZeroBecause::LateTick)
         } else if gated.rejected {
             Some(HeldZeroBecause::Rejected)
+        } else if recovering && gated.force_n.abs() > self.recovery_max_force_n {
+            Some(HeldZeroBecause::BeyondRecoveryLimit)
         } else if !gated.fresh {
             Some(HeldZeroBecause::NoFreshCommand)
         } else if i.command.is_some_and(|c| too_old(c.stamp_ns)) {
@@ -202,7 +228,7 @@ mod tests {
     const MS: u64 = 1_000_000;
 
     fn rule() -> FailSafe {
-        FailSafe::new(3, 3, 10 * MS, 10 * MS, 30.0)
+        FailSafe::new(3, 3, 10 * MS, 10 * MS, 30.0).with_recovery_limit(5.0)
     }
 
     /// Tick 100 on time, armed, with a fresh command of 5 N.
@@ -217,7 +243,7 @@ mod tests {
             verdict: Some(VerdictSeen {
                 seq: 100,
                 stamp_ns: 100 * MS + 100_000,
-                armed: true,
+                permit: Permit::Armed,
             }),
             command: Some(CommandSeen {
                 seq: 100,
@@ -240,7 +266,9 @@ mod tests {
         let cases: [(&str, Edit); 9] = [
             ("hardware stop", |i| i.hardware_stop = true),
             ("no verdict", |i| i.verdict = None),
-            ("tripped", |i| i.verdict.as_mut().unwrap().armed = false),
+            ("tripped", |i| {
+                i.verdict.as_mut().unwrap().permit = Permit::None
+            }),
             ("verdict 3 ticks old", |i| {
                 i.verdict.as_mut().unwrap().seq = 97
             }),
@@ -277,6 +305,22 @@ mod tests {
     }
 
     #[test]
+    fn recovering_applies_only_forces_within_the_recovery_limit() {
+        let mut i = nominal();
+        i.verdict.as_mut().unwrap().permit = Permit::Recovering;
+        let d = rule().decide(&i);
+        assert_eq!((d.force_n, d.safe, d.held_zero), (5.0, None, None));
+        i.command.as_mut().unwrap().force_n = -5.5;
+        let d = rule().decide(&i);
+        assert_eq!(d.held_zero, Some(HeldZeroBecause::BeyondRecoveryLimit));
+        assert_eq!((d.force_n, d.safe), (0.0, None));
+        // A rule built without a recovery limit applies nothing while recovering.
+        let plain = FailSafe::new(3, 3, 10 * MS, 10 * MS, 30.0);
+        i.command.as_mut().unwrap().force_n = 0.5;
+        assert_eq!(plain.decide(&i).force_n, 0.0);
+    }
+
+    #[test]
     fn a_stall_names_its_rule() {
         let mut i = nominal();
         i.clock = Some(Clock {
@@ -298,7 +342,12 @@ mod tests {
     }
 
     fn inputs() -> impl Strategy<Value = TickInputs> {
-        let verdict = proptest::option::of((90u64..110, 0u64..2_000, any::<bool>()));
+        let permit = prop_oneof![
+            Just(Permit::None),
+            Just(Permit::Armed),
+            Just(Permit::Recovering)
+        ];
+        let verdict = proptest::option::of((90u64..110, 0u64..2_000, permit));
         let command = proptest::option::of((90u64..110, 0u64..2_000, any::<u64>()));
         (
             95u64..105,
@@ -315,10 +364,10 @@ mod tests {
                         now_ns: (d + late) * MS / 10,
                     }),
                     hardware_stop,
-                    verdict: verdict.map(|(seq, stamp, armed)| VerdictSeen {
+                    verdict: verdict.map(|(seq, stamp, permit)| VerdictSeen {
                         seq,
                         stamp_ns: stamp * MS / 10,
-                        armed,
+                        permit,
                     }),
                     command: command.map(|(seq, stamp, bits)| CommandSeen {
                         seq,
@@ -341,11 +390,21 @@ mod tests {
             let r = rule();
             let d = r.decide(&i);
             prop_assert!(d.force_n.is_finite() && d.force_n.abs() <= 30.0);
+            if i.verdict.is_some_and(|v| v.permit == Permit::Recovering) {
+                prop_assert!(d.force_n.abs() <= 5.0);
+            }
             let now = i.clock.map(|c| c.now_ns);
             let old = |stamp: u64| now.is_some_and(|n| n.saturating_sub(stamp) > 10 * MS);
+            let limit = match i.verdict.map(|v| v.permit) {
+                Some(Permit::Recovering) => 5.0,
+                _ => 30.0,
+            };
             let stop = i.hardware_stop
                 || i.verdict.is_none_or(|v| {
-                    !v.armed || v.seq > i.tick || i.tick - v.seq >= 3 || old(v.stamp_ns)
+                    v.permit == Permit::None
+                        || v.seq > i.tick
+                        || i.tick - v.seq >= 3
+                        || old(v.stamp_ns)
                 })
                 || i.clock.is_some_and(|c| c.now_ns.saturating_sub(c.deadline_ns) > 10 * MS)
                 || i.command.is_none_or(|c| {
@@ -353,7 +412,7 @@ mod tests {
                         || i.tick - c.seq >= 3
                         || old(c.stamp_ns)
                         || c.force_n.is_nan()
-                        || c.force_n.abs() > 30.0
+                        || c.force_n.abs() > limit
                 });
             if stop {
                 prop_assert_eq!(d.force_n, 0.0, "{:?}", d);
@@ -361,7 +420,7 @@ mod tests {
                 prop_assert_eq!(d.force_n, i.command.unwrap().force_n);
             }
             prop_assert_eq!(d.safe.is_some(), i.hardware_stop || i.verdict.is_none_or(|v| {
-                !v.armed || v.seq > i.tick || i.tick - v.seq >= 3 || old(v.stamp_ns)
+                v.permit == Permit::None || v.seq > i.tick || i.tick - v.seq >= 3 || old(v.stamp_ns)
             }));
         }
     }

@@ -24,7 +24,9 @@ use crate::common::{
     status_sample,
 };
 use crate::device::IoDevice;
-use crate::failsafe::{Clock, CommandSeen, FailSafe, HeldZeroBecause, TickInputs, VerdictSeen};
+use crate::failsafe::{
+    Clock, CommandSeen, FailSafe, HeldZeroBecause, Permit, TickInputs, VerdictSeen,
+};
 use crane_config::Config;
 use crane_ipc::{
     CommandSample, RequestSample, SensorSample, SupervisorSample, drain, notify, send,
@@ -96,7 +98,8 @@ fn io_loop<D: IoDevice>(
         u64::from(rt.max_answer_age_ms) * 1_000_000,
         u64::from(rt.max_tick_lateness_ms) * 1_000_000,
         config.control.max_force_n,
-    );
+    )
+    .with_recovery_limit(config.supervisor.recovery.max_force_n);
     let period_ns = (config.control.period_s * 1e9).round() as u64;
     let budget_ns = u64::from(rt.command_budget_us) * 1000;
     let lockstep_timeout = Duration::from_millis(u64::from(rt.lockstep_timeout_ms));
@@ -241,7 +244,11 @@ fn io_loop<D: IoDevice>(
             verdict: verdict.map(|v| VerdictSeen {
                 seq: v.seq,
                 stamp_ns: v.stamp_ns,
-                armed: v.state == supervisor_state::ARMED,
+                permit: match v.state {
+                    supervisor_state::ARMED => Permit::Armed,
+                    supervisor_state::RECOVERING => Permit::Recovering,
+                    _ => Permit::None,
+                },
             }),
             command: newest.map(|c| CommandSeen {
                 seq: c.seq,
@@ -270,7 +277,9 @@ fn io_loop<D: IoDevice>(
                 .record_ns(c.stamp_ns.saturating_sub(c.sensor_stamp_ns));
         }
         match decision.held_zero {
-            Some(HeldZeroBecause::Rejected) => l.rejected += 1,
+            Some(HeldZeroBecause::Rejected | HeldZeroBecause::BeyondRecoveryLimit) => {
+                l.rejected += 1
+            }
             Some(HeldZeroBecause::LateTick | HeldZeroBecause::CommandStaleTime) => l.stale += 1,
             _ => {}
         }

@@ -1,8 +1,10 @@
 //! The loops of the crane-rt processes, as library code the thin binaries call.
 //!
 //! - [`io`]: the I/O process (owns the tick; the simulated crane or the board behind
-//!   the [`IoDevice`] trait), with the actuator's fail-safe rule in [`gate`].
-//! - [`controller`]: the controller process.
+//!   the [`IoDevice`] trait), with the actuator's fail-safe decision in [`failsafe`]
+//!   and [`gate`].
+//! - [`controller`]: the controller process, with what it works to (set-point, hold,
+//!   recovery) decided in [`intent`].
 //! - [`supervisor`]: the supervisor process (the envelope of `crane-envelope`, latched).
 //! - [`logger`]: the logger process (every channel into a run file), with the mapping of
 //!   the samples to run-file records in [`record`].
@@ -16,6 +18,7 @@ pub mod device;
 pub mod failsafe;
 pub mod gate;
 pub mod gts;
+pub mod intent;
 pub mod io;
 pub mod logger;
 pub mod process;

@@ -2,14 +2,16 @@
 //! a trip, publish `supervisor[seq]` and wake the I/O process (docs/safety.md).
 //!
 //! One wake-up (on `sensor-ready`):
-//! 1. operator requests: an e-stop trips at once; a reset is kept pending and decided
-//!    on the next sample (it needs a state to judge); a new set-point restarts the
-//!    clock of the optional eq. (15) check;
+//! 1. operator requests: an e-stop trips at once; a reset or a recovery is kept pending
+//!    and decided on the next sample (it needs a state to judge); a new set-point
+//!    restarts the clock of the optional eq. (15) check;
 //! 2. new commands go into a ring indexed by tick, so each sample is judged with the
 //!    newest command that answers it or an earlier tick (never a later one);
 //! 3. every sensor sample that came in is judged in order (a backlog after a stall is
 //!    judged too, so the gap check sees what was lost);
-//! 4. the pending reset, if any, is accepted or refused against the newest sample;
+//! 4. the pending reset or recovery, if any, is accepted or refused against the newest
+//!    sample (a recovery arms by itself once the latch has judged the crane at rest for
+//!    `supervisor.recovery_settle_ms`);
 //! 5. the verdict for the newest sample is published and `answer` notified.
 //!
 //! The supervisor waits for nothing but sensor samples: it never depends on the
@@ -87,6 +89,7 @@ impl Commands {
 struct Asked {
     estop: bool,
     reset: bool,
+    recover: bool,
     stop: bool,
     report: bool,
 }
@@ -100,6 +103,7 @@ fn asked(sub: &crane_ipc::Sub<RequestSample>) -> Result<Asked, NodeError> {
         match q.kind {
             request_kind::ESTOP => a.estop = true,
             request_kind::RESET => a.reset = true,
+            request_kind::RECOVER => a.recover = true,
             request_kind::STOP => a.stop = true,
             request_kind::REPORT => a.report = true,
             _ => {}
@@ -139,6 +143,7 @@ fn refusal_fields(r: ResetRefusal) -> (u32, f64, f64) {
             (code, value, limit)
         }
         ResetRefusal::NoObservation => (trip_reason::NO_OBSERVATION, 0.0, 0.0),
+        ResetRefusal::NoRecovery => (trip_reason::NO_RECOVERY, 0.0, 0.0),
     }
 }
 
@@ -146,6 +151,7 @@ fn refusal_fields(r: ResetRefusal) -> (u32, f64, f64) {
 fn verdict_sample(seq: u64, latch: &Latch, h: &History) -> SupervisorSample {
     let (state, (reason, value, limit)) = match latch.state() {
         LatchState::Armed => (supervisor_state::ARMED, (0, 0.0, 0.0)),
+        LatchState::Recovering => (supervisor_state::RECOVERING, (0, 0.0, 0.0)),
         LatchState::Tripped(cause) => (supervisor_state::TRIPPED, cause_fields(cause)),
     };
     let (trip_seq, (last_reason, last_value, last_limit)) = match latch.last_trip() {
@@ -216,10 +222,12 @@ pub fn run_supervisor(config: &Config, shutdown: &Shutdown) -> Result<ProcessRep
 
     let limits = config.supervisor.limits;
     let max_age = limits.max_command_age_ticks;
-    let mut latch = Latch::new(Envelope::new(limits), config.supervisor.reset).with_eq15(
-        Transient::new(config.metrics.envelope, config.control.period_s),
-        config.supervisor.eq15,
-    );
+    let mut latch = Latch::new(Envelope::new(limits), config.supervisor.reset)
+        .with_eq15(
+            Transient::new(config.metrics.envelope, config.control.period_s),
+            config.supervisor.eq15,
+        )
+        .with_recovery(config.supervisor.recovery);
     let mut commands = Box::new(Commands::new());
     let mut history = History::default();
 
@@ -238,6 +246,7 @@ pub fn run_supervisor(config: &Config, shutdown: &Shutdown) -> Result<ProcessRep
     let mut lost: u64 = 0;
     let mut last: Option<u64> = None;
     let mut reset_pending = false;
+    let mut recover_pending = false;
     crate::service::ready();
     while !shutdown.requested() {
         crate::service::beat();
@@ -253,6 +262,7 @@ pub fn run_supervisor(config: &Config, shutdown: &Shutdown) -> Result<ProcessRep
             history.estops = history.estops.saturating_add(1);
         }
         reset_pending |= a.reset;
+        recover_pending |= a.recover;
         drain("setpoint", &setpoint_sub, |s| latch.set_target(s.target_m))?;
         drain("command", &command_sub, |c| commands.insert(&c))?;
         let mut newest: Option<u64> = None;
@@ -268,9 +278,15 @@ pub fn run_supervisor(config: &Config, shutdown: &Shutdown) -> Result<ProcessRep
             judged += 1;
             stats.lateness.record_ns(woke_ns.saturating_sub(s.stamp_ns));
         })?;
-        if newest.is_some() && reset_pending {
-            reset_pending = false;
-            match latch.reset() {
+        if newest.is_some() && (reset_pending || recover_pending) {
+            // Both asked: a reset that the state allows arms at once; otherwise the
+            // recovery is tried.
+            let outcome = match latch.reset() {
+                Err(_) if recover_pending => latch.recover(),
+                other => other,
+            };
+            (reset_pending, recover_pending) = (false, false);
+            match outcome {
                 Ok(()) => history.resets = history.resets.saturating_add(1),
                 Err(r) => {
                     history.refusals = history.refusals.saturating_add(1);
@@ -305,6 +321,7 @@ pub fn run_supervisor(config: &Config, shutdown: &Shutdown) -> Result<ProcessRep
     tracing::info!(
         trips = latch.trips(),
         resets = history.resets,
+        recoveries = latch.recoveries(),
         refusals = history.refusals,
         "{process} stopping (the I/O process goes to its safe state without verdicts)"
     );

@@ -96,10 +96,13 @@ pub enum Command {
         command: GtsCommand,
     },
     /// Re-arm the supervisor, if the crane is inside the envelope and at rest; otherwise
-    /// say why not.
+    /// say why not. With --recover, re-arm a tripped crane that is still moving or
+    /// swinging into supervised recovery: the recovery law holds the trolley and damps
+    /// the swing under tighter force and speed limits, and the supervisor arms by
+    /// itself once the crane is at rest (docs/safety.md).
     ///
-    /// Example: cranectl reset
-    Reset(RigSelect),
+    /// Example: cranectl reset --recover --wait
+    Reset(ResetArgs),
     /// Check that this machine can run the real-time processes, each line "ok" or a fix.
     ///
     /// Kernel preemption model, SCHED_FIFO and mlockall rights, real-time throttling,
@@ -310,6 +313,26 @@ pub struct MoveArgs {
     pub target: f64,
     #[command(flatten)]
     pub rig: RigSelect,
+}
+
+#[derive(Debug, Args)]
+pub struct ResetArgs {
+    #[command(flatten)]
+    pub rig: RigSelect,
+    /// Re-arm into supervised recovery if the crane is not at rest (a reset that the
+    /// state allows arms at once).
+    #[arg(long)]
+    pub recover: bool,
+    /// Wait until the supervisor is armed: through the recovery with --recover; without
+    /// it, retry while the only refusal is that the crane is not at rest yet. Ends
+    /// with an error if it trips again, is refused for another reason, or --timeout
+    /// passes.
+    #[arg(long)]
+    pub wait: bool,
+    /// How long --wait waits, seconds.
+    #[arg(long, value_name = "SECONDS", default_value_t = 60, requires = "wait",
+          value_parser = clap::value_parser!(u64).range(1..=3600))]
+    pub timeout: u64,
 }
 
 #[derive(Debug, Args)]

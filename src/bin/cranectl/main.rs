@@ -124,6 +124,9 @@ fn run(cli: Cli) -> Result<(), Failure> {
             ConfigCommand::Check { config } => {
                 let config = Config::load(&config)?;
                 config.control.build(&config.source_name)?;
+                config
+                    .control
+                    .build_recovery(&config.source_name, config.supervisor.recovery.max_force_n)?;
                 println!("{}: ok", config.source_name);
                 Ok(())
             }

@@ -603,7 +603,8 @@ fn score_lifetime(r: &Run, l: &Lifetime) -> Result<LifetimeReport, Failure> {
     let mut trips = Vec::new();
     let mut armed = false;
     for v in &l.verdicts {
-        let now_armed = v.state == supervisor_state::ARMED;
+        // Armed or recovering: force allowed, so a change to tripped is a trip.
+        let now_armed = v.state != supervisor_state::TRIPPED;
         if armed && !now_armed {
             trips.push(Trip {
                 tick: v.trip_seq,

@@ -2,7 +2,7 @@
 //! read them (`status`, `run`). docs/safety.md.
 
 use crate::Failure;
-use crate::cli::RigSelect;
+use crate::cli::{ResetArgs, RigSelect};
 use crane_envelope::Check;
 use crane_ipc::{
     RequestSample, Rig, SupervisorSample, drain, process_kind, request_kind, send, sensor_flags,
@@ -75,6 +75,7 @@ pub fn reason_text(code: u32, value: f64, limit: f64) -> String {
             deg(limit)
         ),
         trip_reason::NO_OBSERVATION => "no sensor sample seen yet".into(),
+        trip_reason::NO_RECOVERY => "this supervisor has no recovery".into(),
         _ => match Check::from_code(code) {
             Some(check) => check_text(check, value, limit),
             None => format!("unknown reason {code} (value {value}, limit {limit})"),
@@ -143,6 +144,8 @@ fn check_text(check: Check, value: f64, limit: f64) -> String {
         Check::SensorStall => {
             format!("{name}: {value:.1} ms between two sensor samples, limit {limit:.0} ms")
         }
+        Check::RecoveryForce => format!("{name}: {value:.3} N beyond {limit} N"),
+        Check::RecoverySpeed => format!("{name}: {value:.4} m/s beyond {limit} m/s"),
     }
 }
 
@@ -168,11 +171,11 @@ pub struct SupervisorView {
 
 impl From<&SupervisorSample> for SupervisorView {
     fn from(v: &SupervisorSample) -> Self {
-        let armed = v.state == supervisor_state::ARMED;
+        let tripped = v.state == supervisor_state::TRIPPED;
         SupervisorView {
             seq: v.seq,
-            state: if armed { "armed" } else { "tripped" },
-            reason: (!armed).then(|| reason_text(v.reason, v.value, v.limit)),
+            state: supervisor_state::name(v.state),
+            reason: tripped.then(|| reason_text(v.reason, v.value, v.limit)),
             trips: v.trips,
             last_trip: (v.trip_seq != crane_ipc::NO_TICK)
                 .then(|| reason_text(v.last_reason, v.last_value, v.last_limit)),
@@ -196,11 +199,16 @@ pub fn supervisor_text(v: Option<&SupervisorView>) -> String {
             .into();
     };
     let mut out = match &v.reason {
+        None if v.state == "recovering" => format!(
+            "  supervisor[{}]: RECOVERING (the recovery law holds the trolley and damps the \
+             swing; armed once at rest)\n",
+            v.seq
+        ),
         None => format!("  supervisor[{}]: ARMED\n", v.seq),
         Some(r) => format!("  supervisor[{}]: TRIPPED, {r}\n", v.seq),
     };
     out.push_str(&format!(
-        "    {} trips, {} resets accepted, {} refused, {} e-stops\n",
+        "    {} trips, {} resets and recoveries accepted, {} refused, {} e-stops\n",
         v.trips, v.resets, v.refusals, v.estops
     ));
     if let (Some(t), Some(k)) = (&v.last_trip, v.last_trip_tick) {
@@ -232,7 +240,17 @@ pub fn reset_supervisor(
     sub: &crane_ipc::Sub<SupervisorSample>,
     baseline: &SupervisorSample,
 ) -> Result<ResetOutcome, Failure> {
-    request(request_pub, request_kind::RESET, process_kind::SUPERVISOR)?;
+    ask_supervisor(request_pub, sub, baseline, request_kind::RESET)
+}
+
+/// Send the supervisor a reset or a recovery request (`kind`) and wait for its answer.
+fn ask_supervisor(
+    request_pub: &crane_ipc::Pub<RequestSample>,
+    sub: &crane_ipc::Sub<SupervisorSample>,
+    baseline: &SupervisorSample,
+    kind: u32,
+) -> Result<ResetOutcome, Failure> {
+    request(request_pub, kind, process_kind::SUPERVISOR)?;
     let until = Instant::now() + ANSWER_TIMEOUT;
     while Instant::now() < until {
         let mut answer = None;
@@ -304,28 +322,129 @@ pub fn estop(args: &RigSelect) -> Result<(), Failure> {
     )))
 }
 
-/// `cranectl reset`: re-arm the supervisor if the state allows; otherwise say why not.
-pub fn reset(args: &RigSelect) -> Result<(), Failure> {
-    let (prefix, rig) = open(args, "cranectl-reset")?;
+/// How often `reset --wait` asks again while the crane is not at rest yet.
+const RETRY_INTERVAL: Duration = Duration::from_millis(100);
+
+/// `cranectl reset`: re-arm the supervisor if the state allows, or (`--recover`) begin
+/// a supervised recovery; otherwise say why not. `--wait` waits until armed.
+pub fn reset(args: &ResetArgs) -> Result<(), Failure> {
+    let (prefix, rig) = open(&args.rig, "cranectl-reset")?;
     let sub = rig.supervisor().map_err(ipc)?.subscriber(64).map_err(ipc)?;
     let request_pub = rig.request().map_err(ipc)?.publisher(&rig).map_err(ipc)?;
-    let Some(baseline) = latest(&sub, ANSWER_TIMEOUT)? else {
+    let Some(mut baseline) = latest(&sub, ANSWER_TIMEOUT)? else {
         return Err(Failure::Runtime(format!(
             "no supervisor verdict on prefix {prefix:?} within {} s: is crane-supervisor \
              running, and the I/O process ticking?",
             ANSWER_TIMEOUT.as_secs()
         )));
     };
-    match reset_supervisor(&request_pub, &sub, &baseline)? {
-        ResetOutcome::Armed(v) => {
-            println!("supervisor on prefix {prefix}: ARMED at tick {}", v.seq);
-            Ok(())
+    let started = Instant::now();
+    let deadline = started + Duration::from_secs(args.timeout);
+    let (kind, what) = if args.recover {
+        (request_kind::RECOVER, "recovery")
+    } else {
+        (request_kind::RESET, "reset")
+    };
+    let accepted = loop {
+        match ask_supervisor(&request_pub, &sub, &baseline, kind)? {
+            ResetOutcome::Armed(v) => break v,
+            ResetOutcome::Refused(v) => {
+                let not_at_rest = matches!(
+                    v.refusal,
+                    trip_reason::NOT_AT_REST_SPEED
+                        | trip_reason::NOT_AT_REST_SWING
+                        | trip_reason::NOT_AT_REST_SWING_RATE
+                );
+                let why = reason_text(v.refusal, v.refusal_value, v.refusal_limit);
+                if args.wait && !args.recover && not_at_rest && Instant::now() < deadline {
+                    baseline = v;
+                    std::thread::sleep(RETRY_INTERVAL);
+                    continue;
+                }
+                let hint = if not_at_rest && !args.recover {
+                    "; `cranectl reset --recover` brings it to rest under supervision"
+                } else {
+                    ""
+                };
+                let waited = if args.wait && not_at_rest && !args.recover {
+                    format!(" (still, after waiting {} s)", args.timeout)
+                } else {
+                    String::new()
+                };
+                return Err(Failure::Runtime(format!(
+                    "{what} refused by the supervisor on prefix {prefix}{waited}: {why}{hint}"
+                )));
+            }
         }
-        ResetOutcome::Refused(v) => Err(Failure::Runtime(format!(
-            "reset refused by the supervisor on prefix {prefix}: {}",
-            reason_text(v.refusal, v.refusal_value, v.refusal_limit)
-        ))),
+    };
+    if accepted.state == supervisor_state::ARMED {
+        println!(
+            "supervisor on prefix {prefix}: ARMED at tick {}",
+            accepted.seq
+        );
+        return Ok(());
     }
+    println!(
+        "supervisor on prefix {prefix}: RECOVERING from tick {}: the recovery law holds the \
+         trolley and damps the swing within the recovery's force and speed limits, the \
+         whole envelope watched; armed by itself once at rest",
+        accepted.seq
+    );
+    if !args.wait {
+        return Ok(());
+    }
+    wait_for_recovery(&prefix, &sub, &accepted, started, deadline)
+}
+
+/// `reset --recover --wait`: follow the recovery that `accepted` began until the
+/// supervisor arms, trips again, or `deadline` passes.
+fn wait_for_recovery(
+    prefix: &str,
+    sub: &crane_ipc::Sub<SupervisorSample>,
+    accepted: &SupervisorSample,
+    started: Instant,
+    deadline: Instant,
+) -> Result<(), Failure> {
+    let mut newest = *accepted;
+    while Instant::now() < deadline {
+        let mut ended = None;
+        drain("supervisor", sub, |v| {
+            if ended.is_none() && v.seq >= accepted.seq {
+                newest = v;
+                if v.trips > accepted.trips || v.state != supervisor_state::RECOVERING {
+                    ended = Some(v);
+                }
+            }
+        })
+        .map_err(ipc)?;
+        match ended {
+            Some(v) if v.state == supervisor_state::ARMED => {
+                println!(
+                    "supervisor on prefix {prefix}: ARMED at tick {}, after {} ticks of \
+                     recovery ({:.1} s since the request)",
+                    v.seq,
+                    v.seq - accepted.seq,
+                    started.elapsed().as_secs_f64()
+                );
+                return Ok(());
+            }
+            Some(v) => {
+                return Err(Failure::Runtime(format!(
+                    "the recovery on prefix {prefix} ended TRIPPED at tick {}: {}",
+                    v.seq,
+                    reason_text(v.reason, v.value, v.limit)
+                )));
+            }
+            None => std::thread::sleep(Duration::from_millis(1)),
+        }
+    }
+    Err(Failure::Runtime(format!(
+        "the recovery on prefix {prefix} had not ended after {:.0} s (at tick {}: {}); the \
+         supervisor is still recovering",
+        started.elapsed().as_secs_f64(),
+        newest.seq,
+        supervisor_state::name(newest.state)
+    )))
 }
 
 #[cfg(test)]
