@@ -783,3 +783,86 @@ fn a_trip_mid_move_on_the_undamped_plant_recovers_under_supervision_then_moves_a
     assert!(other.is_none(), "no trip after the recovery: {other:?}");
     alive(&mut procs, &[rig.sim, rig.supervisor, rig.controller]);
 }
+
+/// A flood of observers (loggers here; monitors and bridges join the same way) takes
+/// every slot observers may have on the tick channels: the next one is refused with a
+/// message that names the limit, and a supervisor killed and started again still
+/// joins, and the rig is re-armed.
+#[test]
+fn an_observer_flood_cannot_lock_a_restarted_supervisor_out() {
+    let _one = one_rig_at_a_time();
+    let p = prefix("flood");
+    let dir = tmp("flood-runs");
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut procs = Procs::default();
+    let mut rec = Record::new(&p);
+    let rig = start_rig(&mut procs, &p, None);
+    let mut running = Vec::new();
+    let mut refused = Vec::new();
+    for n in 0..crane_ipc::channels::MAX_SUBSCRIBERS {
+        let id = format!("flood-{n}");
+        let i = procs.start_logger(&p, &dir, &id);
+        // A logger that is refused exits at once; one that joined keeps running.
+        let exited = until(Duration::from_millis(500), || {
+            procs.child(i).try_wait().unwrap().is_some()
+        });
+        rec.collect();
+        if exited {
+            refused.push(i);
+        } else {
+            running.push(i);
+        }
+    }
+    // Observers join while more than the reserved slots are free: on `sensor` the
+    // supervisor, the controller and the test's own watch hold three of the slots
+    // observers may have.
+    let allowed = crane_ipc::channels::MAX_SUBSCRIBERS - crane_ipc::channels::SAFETY_SLOTS;
+    let (_, child) = procs.0.remove(refused[0]);
+    let out = child.wait_with_output().unwrap();
+    assert_ne!(out.status.code(), Some(0));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(
+        running.len(),
+        allowed - 3,
+        "loggers that joined; the first refused: {err}"
+    );
+    assert!(
+        err.contains(&format!("observers may take {allowed} of its"))
+            && err.contains("stop a logger, monitor or bridge first"),
+        "{err}"
+    );
+    let supervisor = if refused[0] < rig.supervisor {
+        rig.supervisor - 1
+    } else {
+        rig.supervisor
+    };
+    procs.signal(supervisor, Signal::SIGKILL);
+    let _ = procs.child(supervisor).wait();
+    let killed_at = rec.last_seq();
+    rec.until_tick(killed_at + 200);
+    rec.safe_from(killed_at + DEAD_MAN_TICKS);
+    let again = procs.start("crane-supervisor", SUPERVISOR, &["--prefix", &p]);
+    rec.until(
+        Duration::from_secs(30),
+        "verdicts of the new supervisor",
+        |r| r.verdicts.iter().any(|v| v.seq > killed_at && v.trips == 0),
+    );
+    assert!(
+        procs.child(again).try_wait().unwrap().is_none(),
+        "the restarted supervisor joined"
+    );
+    let out = rec.cranectl(&["reset", "--prefix", &p]);
+    assert!(ok(&out).contains("ARMED"));
+    rec.until(Duration::from_secs(5), "force again", |r| {
+        r.sensors
+            .last()
+            .is_some_and(|s| s.flags & sensor_flags::SAFE_STATE == 0)
+    });
+    println!(
+        "observer flood: {} loggers joined, the next refused; the supervisor killed at tick \
+         {killed_at} and started again joined and re-armed",
+        running.len()
+    );
+    drop(procs);
+    let _ = std::fs::remove_dir_all(&dir);
+}

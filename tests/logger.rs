@@ -212,18 +212,7 @@ fn a_killed_logger_leaves_a_readable_file_and_the_restart_reports_the_gap() {
         collect(&mut sensors);
         sensors.last().unwrap().seq > killed_at + 500
     }));
-    let second = procs.start(
-        "crane-logger",
-        LOGGER,
-        &[
-            "--prefix",
-            p.as_str(),
-            "--dir",
-            dir.to_str().unwrap(),
-            "--run-id",
-            "second",
-        ],
-    );
+    let second = procs.start_logger(&p, &dir, "second");
     assert!(until(Duration::from_secs(10), || {
         collect(&mut sensors);
         sensors.last().unwrap().seq > killed_at + 2000
@@ -385,18 +374,7 @@ fn a_killed_logger_loses_at_most_about_one_drain_period() {
     let mut lost_ms = Vec::new();
     for k in 0..5u64 {
         let id = format!("kill{k}");
-        let logger = procs.start(
-            "crane-logger",
-            LOGGER,
-            &[
-                "--prefix",
-                &p,
-                "--dir",
-                dir.to_str().unwrap(),
-                "--run-id",
-                &id,
-            ],
-        );
+        let logger = procs.start_logger(&p, &dir, &id);
         // Recording for a while, killed at a different phase of its cycle each time.
         wait_for_records(&dir, &id, 500);
         std::thread::sleep(Duration::from_millis(300 + 23 * k));
@@ -449,18 +427,7 @@ fn replay_of_a_record_without_commands_fails() {
     let p = prefix("no-commands");
     let dir = run_dir("no-commands");
     let mut procs = Procs::default();
-    let logger = procs.start(
-        "crane-logger",
-        LOGGER,
-        &[
-            "--prefix",
-            &p,
-            "--dir",
-            dir.to_str().unwrap(),
-            "--run-id",
-            "alone",
-        ],
-    );
+    let logger = procs.start_logger(&p, &dir, "alone");
     procs.start("crane-sim", SIM, &["--prefix", &p]);
     wait_for_records(&dir, "alone", 300);
     let log = procs.terminate(logger);
@@ -589,18 +556,7 @@ fn report_scores_each_lifetime_of_a_restarted_io_process_on_its_own() {
     let p = prefix("io-restart");
     let dir = run_dir("io-restart");
     let mut procs = Procs::default();
-    let logger = procs.start(
-        "crane-logger",
-        LOGGER,
-        &[
-            "--prefix",
-            &p,
-            "--dir",
-            dir.to_str().unwrap(),
-            "--run-id",
-            "restart",
-        ],
-    );
+    let logger = procs.start_logger(&p, &dir, "restart");
     let watch = Watch::new(&p);
     let first = start_rig(&mut procs, &p, None);
     ok(&cranectl(&["move", "0.3", "--prefix", &p]));

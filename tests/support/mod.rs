@@ -79,6 +79,13 @@ impl Procs {
         self.0.len() - 1
     }
 
+    /// Start a logger on `prefix` writing `<dir>/<...>-<run_id>.cranerun`.
+    pub fn start_logger(&mut self, prefix: &str, dir: &std::path::Path, run_id: &str) -> usize {
+        let dir = dir.to_str().expect("a UTF-8 path");
+        let args = ["--prefix", prefix, "--dir", dir, "--run-id", run_id];
+        self.start("crane-logger", LOGGER, &args)
+    }
+
     pub fn child(&mut self, i: usize) -> &mut Child {
         &mut self.0[i].1
     }

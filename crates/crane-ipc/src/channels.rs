@@ -32,8 +32,11 @@
 //!   Observers (loggers, monitors, bridges, `cranectl status`) join with
 //!   [`Channel::observer`], which refuses when only the reserved slots are left
 //!   ([`IpcError::ObserverLimit`]); so a flood of observers never locks a restarted
-//!   supervisor out. (Two observers joining in the same instant could both pass the
-//!   count: the reserve is several slots deep for that.)
+//!   supervisor out. The same holds for the publishers of `status` (every process
+//!   publishes its own; observers with [`Channel::observer_publisher`]) and of
+//!   `request` (an operator's e-stop and reset always get one). (Two observers joining
+//!   in the same instant could both pass the count: the reserve is several slots deep
+//!   for that.)
 //! - **History 1 on `setpoint`**: a controller restarted mid-run gets the target of a
 //!   still-running `cranectl run` or `cranectl move --hold`.
 //! - The events `sensor-ready` (the I/O process wakes the controller and supervisor)
@@ -94,7 +97,7 @@ pub const SENSOR: ChannelSpec = tick_channel("sensor");
 pub const COMMAND: ChannelSpec = tick_channel("command");
 /// `supervisor`.
 pub const SUPERVISOR: ChannelSpec = tick_channel("supervisor");
-/// Subscriber slots on every channel.
+/// Subscriber slots on every channel, and publisher slots on `request` and `status`.
 pub const MAX_SUBSCRIBERS: usize = 16;
 /// Of them, the slots observers may not take.
 pub const SAFETY_SLOTS: usize = 6;
@@ -110,7 +113,7 @@ pub const SETPOINT: ChannelSpec = ChannelSpec {
 /// `request`.
 pub const REQUEST: ChannelSpec = ChannelSpec {
     name: "request",
-    max_publishers: 8,
+    max_publishers: MAX_SUBSCRIBERS,
     max_subscribers: MAX_SUBSCRIBERS,
     max_buffer: 16,
     history: 0,
@@ -118,7 +121,7 @@ pub const REQUEST: ChannelSpec = ChannelSpec {
 /// `status`.
 pub const STATUS: ChannelSpec = ChannelSpec {
     name: "status",
-    max_publishers: 8,
+    max_publishers: MAX_SUBSCRIBERS,
     max_subscribers: MAX_SUBSCRIBERS,
     max_buffer: 64,
     history: 0,
@@ -189,12 +192,14 @@ pub enum IpcError {
     },
     /// An observer was refused: only the slots kept for the safety chain are left.
     #[error(
-        "{service:?} has {connected} subscribers: observers may take {allowed} of its {max} slots (the other {reserved} are kept for the I/O process, controller, supervisor and `cranectl run`); stop a logger, monitor or bridge first"
+        "{service:?} has {connected} {ports}: observers may take {allowed} of its {max} slots (the other {reserved} are kept for the I/O process, controller, supervisor and the operator's `cranectl run`, `estop` and `reset`); stop a logger, monitor or bridge first"
     )]
     ObserverLimit {
         /// The service name.
         service: String,
-        /// Subscribers connected now.
+        /// `"subscribers"` or `"publishers"`.
+        ports: &'static str,
+        /// Ports of that kind connected now.
         connected: usize,
         /// Slots observers may take.
         allowed: usize,
@@ -292,19 +297,38 @@ impl<T: Debug + Copy + ZeroCopySend + 'static> Channel<T> {
     /// [`Channel::subscriber`], but refused while no more than [`SAFETY_SLOTS`] slots
     /// are free, so the safety chain can always join.
     pub fn observer(&self, buffer: usize) -> Result<Sub<T>, IpcError> {
-        let max = self.spec.max_subscribers;
-        let allowed = max.saturating_sub(SAFETY_SLOTS);
-        let connected = self.subscribers();
-        if connected >= allowed {
-            return Err(IpcError::ObserverLimit {
-                service: self.service_name.clone(),
-                connected,
-                allowed,
-                max,
-                reserved: SAFETY_SLOTS,
-            });
-        }
+        self.room_for_an_observer("subscribers", self.subscribers(), self.spec.max_subscribers)?;
         self.subscriber(buffer)
+    }
+
+    /// A publisher for an observer (a logger's status, a monitor's report requests): as
+    /// [`Channel::publisher`], but refused while no more than [`SAFETY_SLOTS`] publisher
+    /// slots are free, so the safety chain (every process publishes its status; an
+    /// operator's e-stop and reset publish requests) can always join.
+    pub fn observer_publisher(&self, rig: &Rig) -> Result<Pub<T>, IpcError> {
+        self.room_for_an_observer("publishers", self.publishers(), self.spec.max_publishers)?;
+        self.publisher(rig)
+    }
+
+    /// `Ok` while more than [`SAFETY_SLOTS`] of the `max` slots of `ports` are free.
+    fn room_for_an_observer(
+        &self,
+        ports: &'static str,
+        connected: usize,
+        max: usize,
+    ) -> Result<(), IpcError> {
+        let allowed = max.saturating_sub(SAFETY_SLOTS);
+        if connected < allowed {
+            return Ok(());
+        }
+        Err(IpcError::ObserverLimit {
+            service: self.service_name.clone(),
+            ports,
+            connected,
+            allowed,
+            max,
+            reserved: SAFETY_SLOTS,
+        })
     }
 
     /// Publishers connected now.

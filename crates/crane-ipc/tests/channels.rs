@@ -166,3 +166,35 @@ fn observers_never_take_the_safety_chains_slots() {
     assert!(sensor.observer(16).is_ok());
     drop(controller);
 }
+
+/// The same for publishers on `status` (every process publishes its own) and `request`
+/// (an operator's e-stop and reset): observers fill their share, the next is refused,
+/// and the safety chain's publishers still join.
+#[test]
+fn observers_never_take_the_safety_chains_publisher_slots() {
+    use crane_ipc::channels::{MAX_SUBSCRIBERS, SAFETY_SLOTS};
+    let (rig, _) = Rig::open(&prefix("pub-slots"), "test").unwrap();
+    let status = rig.status().unwrap();
+    let request = rig.request().unwrap();
+    let observers: Vec<_> = (0..MAX_SUBSCRIBERS - SAFETY_SLOTS)
+        .map(|_| status.observer_publisher(&rig).unwrap())
+        .collect();
+    let Err(refused) = status.observer_publisher(&rig) else {
+        panic!("an observer's publisher beyond the share was let in");
+    };
+    let text = refused.to_string();
+    assert!(
+        text.contains("publishers: observers may take 10 of its 16 slots"),
+        "{text}"
+    );
+    let chain: Vec<_> = (0..SAFETY_SLOTS)
+        .map(|_| status.publisher(&rig).unwrap())
+        .collect();
+    assert_eq!(status.publishers(), MAX_SUBSCRIBERS);
+    let monitors: Vec<_> = (0..MAX_SUBSCRIBERS - SAFETY_SLOTS)
+        .map(|_| request.observer_publisher(&rig).unwrap())
+        .collect();
+    assert!(request.observer_publisher(&rig).is_err());
+    let estop = request.publisher(&rig).unwrap();
+    drop((observers, chain, monitors, estop));
+}

@@ -343,7 +343,7 @@ pub fn run_logger(
         setpoint: setpoint_sub,
         status: status_sub,
     };
-    let status_pub = rig.status()?.publisher(&rig)?;
+    let status_pub = rig.status()?.observer_publisher(&rig)?;
 
     let header = record::header(config, &run_id, start_unix_ns, monotonic_ns());
     let mut file = File::create_new(&path).map_err(|e| io("cannot create", &path, e))?;

@@ -142,7 +142,11 @@ pub fn status(args: &StatusArgs) -> Result<(), Failure> {
     let command_sub = rig.command().map_err(ipc)?.observer(4).map_err(ipc)?;
     let verdict_sub = rig.supervisor().map_err(ipc)?.observer(4).map_err(ipc)?;
     let status_sub = rig.status().map_err(ipc)?.observer(64).map_err(ipc)?;
-    let request_pub = rig.request().map_err(ipc)?.publisher(&rig).map_err(ipc)?;
+    let request_pub = rig
+        .request()
+        .map_err(ipc)?
+        .observer_publisher(&rig)
+        .map_err(ipc)?;
     send(
         "request",
         &request_pub,
