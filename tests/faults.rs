@@ -702,6 +702,7 @@ fn a_trip_mid_move_on_the_undamped_plant_recovers_under_supervision_then_moves_a
         &p,
     ]);
     let text = ok(&out);
+    print!("{text}");
     assert!(
         text.contains("RECOVERING") && text.contains("ARMED"),
         "{text}"
