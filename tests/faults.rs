@@ -17,7 +17,7 @@
 mod support;
 
 use crane_envelope::Check;
-use crane_ipc::{SensorSample, SupervisorSample, sensor_flags, supervisor_state};
+use crane_ipc::{SensorSample, SupervisorSample, SupervisorState, sensor_flags};
 use nix::sys::signal::Signal;
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
@@ -173,7 +173,9 @@ impl Record {
         *self
             .verdicts
             .iter()
-            .find(|v| v.state == supervisor_state::TRIPPED && v.trips > 0 && v.trip_seq >= from)
+            .find(|v| {
+                v.state == SupervisorState::Tripped.code() && v.trips > 0 && v.trip_seq >= from
+            })
             .unwrap_or_else(|| panic!("the supervisor did not trip after tick {from}"))
     }
 
@@ -181,7 +183,7 @@ impl Record {
         assert!(
             self.verdicts
                 .iter()
-                .any(|v| v.state == supervisor_state::ARMED && v.seq < tick),
+                .any(|v| v.state == SupervisorState::Armed.code() && v.seq < tick),
             "the supervisor was not armed before tick {tick}: start-up too slow?"
         );
     }
@@ -288,7 +290,7 @@ fn a_payload_kick_beyond_the_swing_limit_trips_latches_and_resets_only_at_rest()
         rec.verdicts
             .iter()
             .filter(|v| v.seq > inside)
-            .all(|v| v.state == supervisor_state::TRIPPED)
+            .all(|v| v.state == SupervisorState::Tripped.code())
     );
     rec.safe_from(safe);
     // Refused while it still swings, saying why.
@@ -560,10 +562,14 @@ fn a_stalled_or_killed_supervisor_means_the_safe_state_within_the_dead_man_limit
             r.verdicts.iter().filter(|v| v.seq > resumed).count() > 300
         });
         let after: Vec<_> = rec.verdicts.iter().filter(|v| v.seq > resumed).collect();
-        assert!(after.iter().all(|v| v.state == supervisor_state::TRIPPED));
+        assert!(
+            after
+                .iter()
+                .all(|v| v.state == SupervisorState::Tripped.code())
+        );
         let why = after.last().unwrap().reason;
         if restarted {
-            assert_eq!(why, crane_ipc::trip_reason::START_UP);
+            assert_eq!(why, crane_ipc::Reason::StartUp.code());
         } else {
             assert_eq!(why, Check::SensorGap.code());
         }
@@ -636,7 +642,7 @@ fn an_operator_estop_trips_at_once_and_status_shows_it() {
         safe.max(from),
     );
     let trip = rec.trip_after(from);
-    assert_eq!(trip.last_reason, crane_ipc::trip_reason::ESTOP);
+    assert_eq!(trip.last_reason, crane_ipc::Reason::EStop.code());
     println!(
         "fault-latency: operator e-stop: supervisor tripped at tick {}, safe from tick {safe}: {} ticks",
         trip.trip_seq,
@@ -710,13 +716,13 @@ fn a_trip_mid_move_on_the_undamped_plant_recovers_under_supervision_then_moves_a
     let began = rec
         .verdicts
         .iter()
-        .find(|v| v.state == supervisor_state::RECOVERING)
+        .find(|v| v.state == SupervisorState::Recovering.code())
         .expect("a recovering verdict")
         .seq;
     let armed = rec
         .verdicts
         .iter()
-        .find(|v| v.seq > began && v.state == supervisor_state::ARMED)
+        .find(|v| v.seq > began && v.state == SupervisorState::Armed.code())
         .expect("armed after the recovery")
         .seq;
     let during: Vec<SensorSample> = rec

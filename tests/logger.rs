@@ -234,7 +234,7 @@ fn a_killed_logger_leaves_a_readable_file_and_the_restart_reports_the_gap() {
     for w in sensors.windows(2) {
         assert_eq!(w[1].seq, w[0].seq + 1, "the test's own watch lost samples");
     }
-    let armed = crane_ipc::supervisor_state::ARMED;
+    let armed = crane_ipc::SupervisorState::Armed.code();
     assert!(
         verdicts
             .iter()

@@ -267,7 +267,7 @@ fn a_killed_controller_means_zero_force_and_a_restarted_one_is_picked_up() {
         assert_eq!(s.applied_force_n, 0.0, "tick {}", s.seq);
     }
     let v = watch.verdicts().last().copied().expect("verdicts");
-    assert_eq!(v.state, crane_ipc::supervisor_state::TRIPPED);
+    assert_eq!(v.state, crane_ipc::SupervisorState::Tripped.code());
     assert_eq!(v.reason, crane_envelope::Check::CommandStale.code());
     // Stop everything cleanly; the new controller reports the dead node it removed.
     procs.signal(ctl2, nix::sys::signal::Signal::SIGTERM);

@@ -7,10 +7,12 @@
 //!   [`wait`] for the per-tick path (allocation-free, errors as `Copy` values).
 
 pub mod channels;
+pub mod protocol;
 pub mod samples;
 
 pub use channels::{
     Channel, ChannelSpec, Cleanup, Event, Ipc, IpcError, PortError, Pub, Rig, Sub, clear, drain,
     iceoryx2_root, notify, send, use_iceoryx2_config, wait,
 };
+pub use protocol::{ProcessKind, Reason, RequestKind, SupervisorState, UnknownCode};
 pub use samples::*;

@@ -8,6 +8,7 @@
 //! instead of misreading the bytes. The size assertions at the bottom of this file make
 //! an accidental layout change a compile error.
 
+use crate::protocol::{ProcessKind, Reason, RequestKind, SupervisorState, UnknownCode};
 use bytemuck::{Pod, Zeroable};
 use iceoryx2::prelude::ZeroCopySend;
 use serde::{Deserialize, Serialize};
@@ -149,50 +150,6 @@ pub struct CommandSample {
     pub flags: u32,
 }
 
-/// Supervisor states of [`SupervisorSample::state`].
-pub mod supervisor_state {
-    /// Safe state: no force may be applied.
-    pub const TRIPPED: u32 = 0;
-    /// Force may be applied.
-    pub const ARMED: u32 = 1;
-    /// A supervised recovery (`cranectl reset --recover`): force may be applied within
-    /// `supervisor.recovery_max_force_n` while the crane is brought to rest; armed by
-    /// itself once at rest.
-    pub const RECOVERING: u32 = 2;
-
-    /// The state's name, as operators read it.
-    pub fn name(state: u32) -> &'static str {
-        match state {
-            TRIPPED => "tripped",
-            ARMED => "armed",
-            RECOVERING => "recovering",
-            _ => "unknown",
-        }
-    }
-}
-
-/// Why the supervisor tripped ([`SupervisorSample::reason`], `last_reason`) or refused a
-/// reset (`refusal`). Codes 1 to 99 are the envelope's checks (`crane_envelope::Check`
-/// codes: the check that failed, with its value and limit); the rest are here.
-pub mod trip_reason {
-    /// Nothing (armed and never tripped; no refusal).
-    pub const NONE: u32 = 0;
-    /// Just started: the latch must be armed by an operator's reset.
-    pub const START_UP: u32 = 100;
-    /// An operator's e-stop (`cranectl estop`).
-    pub const ESTOP: u32 = 101;
-    /// Refusal: the trolley still moves (value: speed, m/s).
-    pub const NOT_AT_REST_SPEED: u32 = 200;
-    /// Refusal: the payload still swings (value: angle, rad).
-    pub const NOT_AT_REST_SWING: u32 = 201;
-    /// Refusal: the payload still swings (value: rate, rad/s).
-    pub const NOT_AT_REST_SWING_RATE: u32 = 202;
-    /// Refusal: no sensor sample seen yet.
-    pub const NO_OBSERVATION: u32 = 203;
-    /// Refusal: a recovery asked of a supervisor without one.
-    pub const NO_RECOVERY: u32 = 204;
-}
-
 /// [`SupervisorSample::trip_seq`] when there was no trip.
 pub const NO_TICK: u64 = u64::MAX;
 
@@ -205,9 +162,9 @@ pub struct SupervisorSample {
     pub seq: u64,
     /// CLOCK_MONOTONIC when it was published, ns.
     pub stamp_ns: u64,
-    /// [`supervisor_state`].
+    /// [`SupervisorState`] code.
     pub state: u32,
-    /// Tripped: why ([`trip_reason`]); armed: 0.
+    /// Tripped: why ([`Reason`] code); armed or recovering: 0.
     pub reason: u32,
     /// The offending value of the current trip (0 for start-up and e-stop).
     pub value: f64,
@@ -243,6 +200,28 @@ pub struct SupervisorSample {
     pub warning: u32,
 }
 
+impl SupervisorSample {
+    /// The state.
+    pub fn state(&self) -> Result<SupervisorState, UnknownCode> {
+        SupervisorState::try_from(self.state)
+    }
+
+    /// Force may be applied: armed, or recovering (an unknown state may not).
+    pub fn permits_force(&self) -> bool {
+        self.state().is_ok_and(SupervisorState::permits_force)
+    }
+
+    /// Why it is tripped ([`Reason::None`] when it is not).
+    pub fn reason(&self) -> Result<Reason, UnknownCode> {
+        Reason::try_from(self.reason)
+    }
+
+    /// The latest refused reset's reason ([`Reason::None`]: none refused).
+    pub fn refusal(&self) -> Result<Reason, UnknownCode> {
+        Reason::try_from(self.refusal)
+    }
+}
+
 /// `setpoint`: a target position from an operator.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend, Pod, Zeroable)]
 #[type_name("crane_rt::SetpointSample.v1")]
@@ -256,22 +235,6 @@ pub struct SetpointSample {
     pub target_m: f64,
 }
 
-/// What an operator request asks for ([`RequestSample::kind`]).
-pub mod request_kind {
-    /// Lockstep: begin ticking.
-    pub const START: u32 = 1;
-    /// Stop the process cleanly (zero force, then exit).
-    pub const STOP: u32 = 2;
-    /// Trip the supervisor at once.
-    pub const ESTOP: u32 = 3;
-    /// Re-arm the supervisor if the state allows.
-    pub const RESET: u32 = 4;
-    /// Publish a [`super::StatusSample`] with the timing percentiles.
-    pub const REPORT: u32 = 5;
-    /// Begin a supervised recovery from a trip (`cranectl reset --recover`).
-    pub const RECOVER: u32 = 6;
-}
-
 /// Operator requests from `cranectl`.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend, Pod, Zeroable)]
 #[type_name("crane_rt::RequestSample.v1")]
@@ -281,35 +244,31 @@ pub struct RequestSample {
     pub seq: u64,
     /// CLOCK_MONOTONIC when it was published, ns.
     pub stamp_ns: u64,
-    /// [`request_kind`].
+    /// [`RequestKind`] code.
     pub kind: u32,
-    /// The process kind it is for ([`process_kind`]; 0 = every process).
+    /// The [`ProcessKind`] code of the process it is for; 0 = every process.
     pub target_process: u32,
 }
 
-/// Which process a status belongs to ([`StatusSample::process`]).
-pub mod process_kind {
-    /// `crane-sim`.
-    pub const SIMULATOR: u32 = 1;
-    /// `crane-controller`.
-    pub const CONTROLLER: u32 = 2;
-    /// `crane-supervisor`.
-    pub const SUPERVISOR: u32 = 3;
-    /// `crane-gts400`.
-    pub const GTS400: u32 = 4;
-    /// `crane-logger`.
-    pub const LOGGER: u32 = 5;
-
-    /// The binary name of a process kind.
-    pub fn name(kind: u32) -> &'static str {
-        match kind {
-            SIMULATOR => "crane-sim",
-            CONTROLLER => "crane-controller",
-            SUPERVISOR => "crane-supervisor",
-            GTS400 => "crane-gts400",
-            LOGGER => "crane-logger",
-            _ => "unknown",
+impl RequestSample {
+    /// A request of `kind` for `target` (`None`: every process), stamped now.
+    pub fn new(kind: RequestKind, target: Option<ProcessKind>, stamp_ns: u64) -> Self {
+        RequestSample {
+            seq: 0,
+            stamp_ns,
+            kind: kind.code(),
+            target_process: target.map_or(0, ProcessKind::code),
         }
+    }
+
+    /// What it asks for.
+    pub fn kind(&self) -> Result<RequestKind, UnknownCode> {
+        RequestKind::try_from(self.kind)
+    }
+
+    /// Whether it is for a process of kind `me` (for it, or for every process).
+    pub fn is_for(&self, me: ProcessKind) -> bool {
+        self.target_process == 0 || self.target_process == me.code()
     }
 }
 
@@ -345,7 +304,7 @@ pub mod policy {
 #[type_name("crane_rt::StatusSample.v1")]
 #[repr(C)]
 pub struct StatusSample {
-    /// [`process_kind`].
+    /// [`ProcessKind`] code.
     pub process: u32,
     /// Its process id.
     pub pid: u32,
@@ -370,6 +329,13 @@ pub struct StatusSample {
     /// I/O process: sensor sample stamp to command publication (the controller's
     /// latency as the actuator sees it).
     pub latency: PercentilesNs,
+}
+
+impl StatusSample {
+    /// Whose status it is.
+    pub fn process(&self) -> Result<ProcessKind, UnknownCode> {
+        ProcessKind::try_from(self.process)
+    }
 }
 
 // A layout change must bump the `.vN` of the type name: these fail to compile first.

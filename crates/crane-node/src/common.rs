@@ -3,6 +3,7 @@
 
 use crane_config::ProcessRealtime;
 use crane_ipc::{IpcError, PercentilesNs, PortError, StatusSample, policy};
+use crane_ipc::{ProcessKind, RequestKind};
 use crane_tick::{
     Percentiles, RealtimeConfig, RealtimeError, RealtimeGrant, SchedPolicy, TimingStats,
     TimingSummary,
@@ -152,7 +153,7 @@ pub struct Counters {
 /// A status sample from the loop's counters and timing (computing the percentiles
 /// walks the histograms: done on request only, never every tick).
 pub fn status_sample(
-    process: u32,
+    process: ProcessKind,
     policy_now: SchedPolicy,
     counters: Counters,
     stats: &TimingStats,
@@ -165,7 +166,7 @@ pub fn status_sample(
         _ => (policy::OTHER, 0),
     };
     StatusSample {
-        process,
+        process: process.code(),
         pid: std::process::id(),
         stamp_ns: crane_tick::monotonic_ns(),
         ticks: counters.ticks,
@@ -188,28 +189,41 @@ pub struct Requests {
     pub stop: bool,
     /// `report`.
     pub report: bool,
+    /// `estop` (the supervisor).
+    pub estop: bool,
+    /// `reset` (the supervisor).
+    pub reset: bool,
+    /// `recover` (the supervisor).
+    pub recover: bool,
 }
 
-/// Read the waiting requests for `process` (a `crane_ipc::process_kind`; requests for
-/// kind 0 are for every process).
+impl Requests {
+    /// Note one request for `me`; requests for other processes and codes this build
+    /// does not know are ignored.
+    pub fn note(&mut self, q: &crane_ipc::RequestSample, me: ProcessKind) {
+        if !q.is_for(me) {
+            return;
+        }
+        match q.kind() {
+            Ok(RequestKind::Start) => self.start = true,
+            Ok(RequestKind::Stop) => self.stop = true,
+            Ok(RequestKind::Report) => self.report = true,
+            Ok(RequestKind::Estop) => self.estop = true,
+            Ok(RequestKind::Reset) => self.reset = true,
+            Ok(RequestKind::Recover) => self.recover = true,
+            Err(_) => {}
+        }
+    }
+}
+
+/// Read the waiting requests for `me` (requests for every process included).
 #[inline]
 pub fn requests(
     subscriber: &crane_ipc::Sub<crane_ipc::RequestSample>,
-    process: u32,
+    me: ProcessKind,
 ) -> Result<Requests, NodeError> {
-    use crane_ipc::request_kind;
     let mut r = Requests::default();
-    crane_ipc::drain("request", subscriber, |q| {
-        if q.target_process != 0 && q.target_process != process {
-            return;
-        }
-        match q.kind {
-            request_kind::START => r.start = true,
-            request_kind::STOP => r.stop = true,
-            request_kind::REPORT => r.report = true,
-            _ => {}
-        }
-    })?;
+    crane_ipc::drain("request", subscriber, |q| r.note(&q, me))?;
     Ok(r)
 }
 

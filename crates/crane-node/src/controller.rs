@@ -21,8 +21,8 @@ use crate::intent::{Intent, Law, Supervision, SupervisorMode};
 use crane_config::{Config, WakeMode};
 use crane_control::Setpoint;
 use crane_ipc::{
-    CommandSample, RequestSample, SensorSample, SupervisorSample, command_flags, drain, notify,
-    process_kind, send, supervisor_state, wait,
+    CommandSample, ProcessKind, RequestSample, SensorSample, SupervisorSample, SupervisorState,
+    command_flags, drain, notify, send, wait,
 };
 use crane_plant::State;
 use crane_tick::{Shutdown, Ticker, TimingStats, enter_realtime, monotonic_ns};
@@ -34,7 +34,7 @@ const IDLE_WAIT: Duration = Duration::from_millis(50);
 /// Run the controller of `config` until stopped (SIGINT/SIGTERM or a `stop` request).
 pub fn run_controller(config: &Config, shutdown: &Shutdown) -> Result<ProcessReport, NodeError> {
     let rt = &config.runtime;
-    let process = process_kind::name(process_kind::CONTROLLER);
+    let process = ProcessKind::Controller.binary();
     let mut law = config
         .control
         .build(&config.source_name)
@@ -235,10 +235,10 @@ pub fn run_controller(config: &Config, shutdown: &Shutdown) -> Result<ProcessRep
 /// What the controller needs of a verdict.
 fn supervision(v: &SupervisorSample) -> Supervision {
     Supervision {
-        state: match v.state {
-            supervisor_state::ARMED => SupervisorMode::Armed,
-            supervisor_state::RECOVERING => SupervisorMode::Recovering,
-            _ => SupervisorMode::Tripped,
+        state: match v.state() {
+            Ok(SupervisorState::Armed) => SupervisorMode::Armed,
+            Ok(SupervisorState::Recovering) => SupervisorMode::Recovering,
+            Ok(SupervisorState::Tripped) | Err(_) => SupervisorMode::Tripped,
         },
         trips: v.trips,
     }
@@ -253,7 +253,7 @@ fn handle_requests(
     stats: &TimingStats,
     lost: u64,
 ) -> Result<bool, NodeError> {
-    let Requests { stop, report, .. } = requests(request_sub, process_kind::CONTROLLER)?;
+    let Requests { stop, report, .. } = requests(request_sub, ProcessKind::Controller)?;
     if report {
         let counters = Counters {
             ticks: steps,
@@ -263,7 +263,7 @@ fn handle_requests(
         send(
             "status",
             status,
-            status_sample(process_kind::CONTROLLER, policy_now, counters, stats),
+            status_sample(ProcessKind::Controller, policy_now, counters, stats),
         )?;
     }
     Ok(stop)

@@ -36,8 +36,8 @@ pub trait IoDevice {
     /// Leave the safe state (the board enables the servo): called when the supervisor
     /// has armed and no hardware stop input is active.
     fn enable(&mut self) -> Result<(), Self::Error>;
-    /// The process kind it publishes as (`crane_ipc::process_kind`).
-    fn process_kind(&self) -> u32;
+    /// The process kind it publishes as.
+    fn process_kind(&self) -> crane_ipc::ProcessKind;
 }
 
 /// The simulated hardware around the plant: what `crane-sim` adds to the physics
@@ -187,8 +187,8 @@ impl IoDevice for SimDevice {
         Ok(())
     }
 
-    fn process_kind(&self) -> u32 {
-        crane_ipc::process_kind::SIMULATOR
+    fn process_kind(&self) -> crane_ipc::ProcessKind {
+        crane_ipc::ProcessKind::Simulator
     }
 }
 

@@ -170,8 +170,8 @@ impl IoDevice for GtsDevice {
         Ok(())
     }
 
-    fn process_kind(&self) -> u32 {
-        crane_ipc::process_kind::GTS400
+    fn process_kind(&self) -> crane_ipc::ProcessKind {
+        crane_ipc::ProcessKind::Gts400
     }
 }
 

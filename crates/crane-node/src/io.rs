@@ -29,8 +29,8 @@ use crate::failsafe::{
 };
 use crane_config::Config;
 use crane_ipc::{
-    CommandSample, RequestSample, SensorSample, SupervisorSample, drain, notify, send,
-    sensor_flags, supervisor_state, wait,
+    CommandSample, RequestSample, SensorSample, SupervisorSample, SupervisorState, drain, notify,
+    send, sensor_flags, wait,
 };
 use crane_tick::{Shutdown, Ticker, TimingStats, enter_realtime, monotonic_ns, sleep_until_ns};
 use std::time::Duration;
@@ -79,7 +79,7 @@ fn io_loop<D: IoDevice>(
     shutdown: &Shutdown,
 ) -> Result<ProcessReport, NodeError> {
     let rt = &config.runtime;
-    let process = crane_ipc::process_kind::name(device.process_kind());
+    let process = device.process_kind().binary();
     let (rig, cleanup) = join(&rt.service_prefix, process)?;
     let sensor_ch = rig.sensor()?;
     // Taken first: a second I/O process on this rig stops here, before it touches
@@ -244,10 +244,10 @@ fn io_loop<D: IoDevice>(
             verdict: verdict.map(|v| VerdictSeen {
                 seq: v.seq,
                 stamp_ns: v.stamp_ns,
-                permit: match v.state {
-                    supervisor_state::ARMED => Permit::Armed,
-                    supervisor_state::RECOVERING => Permit::Recovering,
-                    _ => Permit::None,
+                permit: match v.state() {
+                    Ok(SupervisorState::Armed) => Permit::Armed,
+                    Ok(SupervisorState::Recovering) => Permit::Recovering,
+                    Ok(SupervisorState::Tripped) | Err(_) => Permit::None,
                 },
             }),
             command: newest.map(|c| CommandSeen {
@@ -347,7 +347,7 @@ fn io_loop<D: IoDevice>(
 /// Lockstep: wait for a `start` request; `false` if stopped first.
 fn wait_for_start(
     request_sub: &crane_ipc::Sub<RequestSample>,
-    process: u32,
+    process: crane_ipc::ProcessKind,
     shutdown: &Shutdown,
 ) -> Result<bool, NodeError> {
     loop {

@@ -23,12 +23,12 @@
 //! how many records it dropped, per channel. On exit (stop request, SIGINT, SIGTERM) it
 //! writes what it holds and the end record, and syncs the file.
 
-use crate::common::{Counters, NodeError, join, status_sample};
+use crate::common::{Counters, NodeError, Requests, join, status_sample};
 use crate::record::{self, channel};
 use crane_config::Config;
 use crane_ipc::{
-    CommandSample, RequestSample, SensorSample, SetpointSample, StatusSample, SupervisorSample,
-    drain, process_kind, request_kind, send,
+    CommandSample, ProcessKind, RequestSample, SensorSample, SetpointSample, StatusSample,
+    SupervisorSample, drain, send,
 };
 use crane_runfile::{Footer, GapRecord};
 use crane_tick::{SchedPolicy, Shutdown, TimingStats, monotonic_ns, sleep_until_ns};
@@ -304,7 +304,7 @@ pub fn run_logger(
 ) -> Result<LoggerReport, NodeError> {
     let rt = &config.runtime;
     let lc = &config.logger;
-    let process = process_kind::name(process_kind::LOGGER);
+    let process = ProcessKind::Logger.binary();
     let io = |what: &str, path: &Path, e: std::io::Error| {
         NodeError::Io(format!("{what} {}: {e}", path.display()))
     };
@@ -375,13 +375,12 @@ pub fn run_logger(
         }
         drain("request", &request_sub, |q: RequestSample| {
             log.record(channel::REQUEST, &q);
-            let for_me = q.target_process == 0 || q.target_process == process_kind::LOGGER;
-            if for_me && q.kind == request_kind::STOP {
+            let mut asked = Requests::default();
+            asked.note(&q, ProcessKind::Logger);
+            if asked.stop {
                 stop = Some("a stop request");
             }
-            if for_me && q.kind == request_kind::REPORT {
-                log.report_asked = true;
-            }
+            log.report_asked |= asked.report;
         })?;
         log.drain_all(&subs)?;
         if sink.open()
@@ -417,7 +416,7 @@ pub fn run_logger(
                 "status",
                 &status_pub,
                 status_sample(
-                    process_kind::LOGGER,
+                    ProcessKind::Logger,
                     SchedPolicy::Other,
                     counters,
                     &TimingStats::new(),

@@ -18,14 +18,16 @@
 //! controller's health to trip (a controller that stops answering trips the command
 //! age check). Nothing in the loop allocates, locks, logs or does file I/O.
 
-use crate::common::{NodeError, ProcessReport, join, realtime_config, scheduling, status_sample};
+use crate::common::{
+    NodeError, ProcessReport, join, realtime_config, requests, scheduling, status_sample,
+};
 use crane_config::Config;
 use crane_envelope::{
     Envelope, Latch, LatchState, Observation, ResetRefusal, Transient, TripCause, Verdict,
 };
 use crane_ipc::{
-    CommandSample, NO_TICK, RequestSample, SensorSample, SupervisorSample, drain, notify,
-    process_kind, request_kind, send, sensor_flags, supervisor_state, trip_reason, wait,
+    CommandSample, NO_TICK, ProcessKind, Reason, SensorSample, SupervisorSample, SupervisorState,
+    drain, notify, send, sensor_flags, wait,
 };
 use crane_tick::{Shutdown, TimingStats, enter_realtime, monotonic_ns};
 use std::time::Duration;
@@ -84,79 +86,52 @@ impl Commands {
     }
 }
 
-/// The operator requests for the supervisor since the last look.
-#[derive(Debug, Default, Clone, Copy)]
-struct Asked {
-    estop: bool,
-    reset: bool,
-    recover: bool,
-    stop: bool,
-    report: bool,
-}
-
-fn asked(sub: &crane_ipc::Sub<RequestSample>) -> Result<Asked, NodeError> {
-    let mut a = Asked::default();
-    drain("request", sub, |q| {
-        if q.target_process != 0 && q.target_process != process_kind::SUPERVISOR {
-            return;
-        }
-        match q.kind {
-            request_kind::ESTOP => a.estop = true,
-            request_kind::RESET => a.reset = true,
-            request_kind::RECOVER => a.recover = true,
-            request_kind::STOP => a.stop = true,
-            request_kind::REPORT => a.report = true,
-            _ => {}
-        }
-    })?;
-    Ok(a)
-}
-
 /// What the supervisor publishes about its latch, kept between ticks.
-#[derive(Debug, Default, Clone, Copy)]
+#[derive(Debug, Clone, Copy)]
 struct History {
     resets: u32,
     refusals: u32,
-    refusal: (u32, f64, f64),
+    refusal: (Reason, f64, f64),
     estops: u32,
 }
 
 /// `(reason, value, limit)` of a trip cause.
-fn cause_fields(cause: TripCause) -> (u32, f64, f64) {
+fn cause_fields(cause: TripCause) -> (Reason, f64, f64) {
     match cause {
-        TripCause::StartUp => (trip_reason::START_UP, 0.0, 0.0),
-        TripCause::EStop => (trip_reason::ESTOP, 0.0, 0.0),
-        TripCause::Envelope(v) => (v.check.code(), v.value, v.limit),
+        TripCause::StartUp => (Reason::StartUp, 0.0, 0.0),
+        TripCause::EStop => (Reason::EStop, 0.0, 0.0),
+        TripCause::Envelope(v) => (Reason::Check(v.check.code()), v.value, v.limit),
     }
 }
 
 /// `(reason, value, limit)` of a refused reset.
-fn refusal_fields(r: ResetRefusal) -> (u32, f64, f64) {
+fn refusal_fields(r: ResetRefusal) -> (Reason, f64, f64) {
     match r {
-        ResetRefusal::Outside(v) => (v.check.code(), v.value, v.limit),
+        ResetRefusal::Outside(v) => (Reason::Check(v.check.code()), v.value, v.limit),
         ResetRefusal::NotAtRest(what, value, limit) => {
-            let code = match what {
-                "speed" => trip_reason::NOT_AT_REST_SPEED,
-                "swing" => trip_reason::NOT_AT_REST_SWING,
-                _ => trip_reason::NOT_AT_REST_SWING_RATE,
+            let reason = match what {
+                "speed" => Reason::NotAtRestSpeed,
+                "swing" => Reason::NotAtRestSwing,
+                _ => Reason::NotAtRestSwingRate,
             };
-            (code, value, limit)
+            (reason, value, limit)
         }
-        ResetRefusal::NoObservation => (trip_reason::NO_OBSERVATION, 0.0, 0.0),
-        ResetRefusal::NoRecovery => (trip_reason::NO_RECOVERY, 0.0, 0.0),
+        ResetRefusal::NoObservation => (Reason::NoObservation, 0.0, 0.0),
+        ResetRefusal::NoRecovery => (Reason::NoRecovery, 0.0, 0.0),
     }
 }
 
 /// The sample describing the latch after judging tick `seq`.
 fn verdict_sample(seq: u64, latch: &Latch, h: &History) -> SupervisorSample {
+    let none = (Reason::None, 0.0, 0.0);
     let (state, (reason, value, limit)) = match latch.state() {
-        LatchState::Armed => (supervisor_state::ARMED, (0, 0.0, 0.0)),
-        LatchState::Recovering => (supervisor_state::RECOVERING, (0, 0.0, 0.0)),
-        LatchState::Tripped(cause) => (supervisor_state::TRIPPED, cause_fields(cause)),
+        LatchState::Armed => (SupervisorState::Armed, none),
+        LatchState::Recovering => (SupervisorState::Recovering, none),
+        LatchState::Tripped(cause) => (SupervisorState::Tripped, cause_fields(cause)),
     };
     let (trip_seq, (last_reason, last_value, last_limit)) = match latch.last_trip() {
         Some((cause, at)) => (at, cause_fields(cause)),
-        None => (NO_TICK, (0, 0.0, 0.0)),
+        None => (NO_TICK, none),
     };
     let verdict = match latch.last_verdict() {
         Some(Verdict::Outside(v)) => v.check.code(),
@@ -166,14 +141,14 @@ fn verdict_sample(seq: u64, latch: &Latch, h: &History) -> SupervisorSample {
     SupervisorSample {
         seq,
         stamp_ns: monotonic_ns(),
-        state,
-        reason,
+        state: state.code(),
+        reason: reason.code(),
         value,
         limit,
         trips: latch.trips(),
         trip_seq,
-        last_reason,
-        refusal: h.refusal.0,
+        last_reason: last_reason.code(),
+        refusal: h.refusal.0.code(),
         last_value,
         last_limit,
         refusal_value: h.refusal.1,
@@ -206,7 +181,7 @@ fn observation(s: &SensorSample, command: Option<(u64, f64)>) -> Observation {
 /// Run the supervisor of `config` until stopped (SIGINT/SIGTERM or a `stop` request).
 pub fn run_supervisor(config: &Config, shutdown: &Shutdown) -> Result<ProcessReport, NodeError> {
     let rt = &config.runtime;
-    let process = process_kind::name(process_kind::SUPERVISOR);
+    let process = ProcessKind::Supervisor.binary();
     let (rig, cleanup) = join(&rt.service_prefix, process)?;
     // Taken first: a second supervisor on this rig stops here.
     let verdict_pub = rig.supervisor()?.publisher(&rig)?;
@@ -229,7 +204,12 @@ pub fn run_supervisor(config: &Config, shutdown: &Shutdown) -> Result<ProcessRep
         )
         .with_recovery(config.supervisor.recovery);
     let mut commands = Box::new(Commands::new());
-    let mut history = History::default();
+    let mut history = History {
+        resets: 0,
+        refusals: 0,
+        refusal: (Reason::None, 0.0, 0.0),
+        estops: 0,
+    };
 
     let guard = enter_realtime(process, &realtime_config(&rt.supervisor))?;
     let (policy_now, sched) = scheduling(Some(guard.grant()));
@@ -253,7 +233,7 @@ pub fn run_supervisor(config: &Config, shutdown: &Shutdown) -> Result<ProcessRep
         // Woken by a sample or by the idle timeout: either way, look at everything.
         wait("sensor-ready", &ready, IDLE_WAIT)?;
         let woke_ns = monotonic_ns();
-        let a = asked(&request_sub)?;
+        let a = requests(&request_sub, ProcessKind::Supervisor)?;
         if a.stop {
             break;
         }
@@ -314,7 +294,7 @@ pub fn run_supervisor(config: &Config, shutdown: &Shutdown) -> Result<ProcessRep
             send(
                 "status",
                 &status_pub,
-                status_sample(process_kind::SUPERVISOR, policy_now, counters, &stats),
+                status_sample(ProcessKind::Supervisor, policy_now, counters, &stats),
             )?;
         }
     }

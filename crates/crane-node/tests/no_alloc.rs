@@ -11,7 +11,7 @@
 //! docs/realtime.md discusses it.
 
 use crane_config::Config;
-use crane_ipc::{RequestSample, Rig, request_kind, send};
+use crane_ipc::{ProcessKind, RequestKind, RequestSample, Rig, send};
 use crane_node::{
     IoDevice, IoOptions, Mode, Reading, SimDevice, run_controller, run_io, run_supervisor,
 };
@@ -57,7 +57,7 @@ impl IoDevice for CountingDevice {
     fn enable(&mut self) -> Result<(), Self::Error> {
         self.inner.enable()
     }
-    fn process_kind(&self) -> u32 {
+    fn process_kind(&self) -> ProcessKind {
         self.inner.process_kind()
     }
 }
@@ -138,8 +138,8 @@ fn the_process_loops_allocate_only_what_iceoryx2_allocates_per_sample() {
         RequestSample {
             seq: 0,
             stamp_ns: 0,
-            kind: request_kind::RESET,
-            target_process: crane_ipc::process_kind::SUPERVISOR,
+            kind: RequestKind::Reset.code(),
+            target_process: ProcessKind::Supervisor.code(),
         },
     )
     .unwrap();
@@ -150,8 +150,8 @@ fn the_process_loops_allocate_only_what_iceoryx2_allocates_per_sample() {
             RequestSample {
                 seq: 0,
                 stamp_ns: 0,
-                kind: request_kind::START,
-                target_process: crane_ipc::process_kind::SIMULATOR,
+                kind: RequestKind::Start.code(),
+                target_process: ProcessKind::Simulator.code(),
             },
         )
         .unwrap();

@@ -4,8 +4,8 @@ use crate::Failure;
 use crate::cli::{MoveArgs, RigSelect, StatusArgs};
 use crane_config::Config;
 use crane_ipc::{
-    CommandSample, Rig, SensorSample, SetpointSample, StatusSample, drain, policy, process_kind,
-    request_kind, send,
+    CommandSample, RequestKind, Rig, SensorSample, SetpointSample, StatusSample, drain, policy,
+    send,
 };
 use crane_tick::{DisplayNs, monotonic_ns};
 use serde::Serialize;
@@ -150,12 +150,7 @@ pub fn status(args: &StatusArgs) -> Result<(), Failure> {
     send(
         "request",
         &request_pub,
-        crane_ipc::RequestSample {
-            seq: 0,
-            stamp_ns: monotonic_ns(),
-            kind: request_kind::REPORT,
-            target_process: 0,
-        },
+        crane_ipc::RequestSample::new(RequestKind::Report, None, monotonic_ns()),
     )
     .map_err(ipc)?;
     let mut last_sensor: Option<SensorSample> = None;
@@ -178,7 +173,7 @@ pub fn status(args: &StatusArgs) -> Result<(), Failure> {
             let report = answers
                 .iter()
                 .rev()
-                .find(|a| a.pid as i32 == pid && process_kind::name(a.process) == process)
+                .find(|a| a.pid as i32 == pid && a.process().is_ok_and(|k| k.binary() == process))
                 .map(|a| StatusView {
                     ticks: a.ticks,
                     overruns: a.overruns,

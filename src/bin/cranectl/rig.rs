@@ -40,8 +40,8 @@ use crate::trajectory::Trajectory;
 use crane_config::Config;
 use crane_control::{Command as LimitedCommand, Diagnostics};
 use crane_ipc::{
-    Channel, CommandSample, Pub, RequestSample, Rig, SensorSample, SetpointSample, Sub,
-    SupervisorSample, command_flags, drain, process_kind, request_kind, send, sensor_flags,
+    Channel, CommandSample, ProcessKind, Pub, RequestKind, RequestSample, Rig, SensorSample,
+    SetpointSample, Sub, SupervisorSample, command_flags, drain, send, sensor_flags,
 };
 use crane_metrics::{Metrics, MetricsAccumulator};
 use crane_node::{LoggerReport, ProcessReport};
@@ -319,9 +319,9 @@ pub fn execute(config: &Config, args: &RigArgs, mode: ModeArg) -> Result<RigOutc
         mode,
         board,
         io_kind: if board {
-            process_kind::GTS400
+            ProcessKind::Gts400
         } else {
-            process_kind::SIMULATOR
+            ProcessKind::Simulator
         },
         ticks,
         bin_dir,
@@ -426,8 +426,8 @@ struct Session<'a> {
     args: &'a RigArgs,
     mode: ModeArg,
     board: bool,
-    /// The I/O process's `process_kind`.
-    io_kind: u32,
+    /// The I/O process's kind.
+    io_kind: ProcessKind,
     /// The ticks of the move.
     ticks: u64,
     bin_dir: PathBuf,
@@ -479,11 +479,11 @@ impl Session<'_> {
             if self.interrupted() {
                 return Ok(());
             }
-            request(&self.request_pub, request_kind::REPORT, 0)?;
+            request(&self.request_pub, RequestKind::Report, None)?;
             std::thread::sleep(Duration::from_millis(10));
             drain("status", &status, |s: crane_ipc::StatusSample| {
-                supervisor |= s.process == process_kind::SUPERVISOR;
-                controller |= s.process == process_kind::CONTROLLER;
+                supervisor |= s.process() == Ok(ProcessKind::Supervisor);
+                controller |= s.process() == Ok(ProcessKind::Controller);
             })
             .map_err(ipc)?;
             self.children.check_alive()?;
@@ -615,14 +615,14 @@ impl Session<'_> {
                 // Decided by the supervisor on sample 0, before its first verdict.
                 request(
                     &self.request_pub,
-                    request_kind::RESET,
-                    process_kind::SUPERVISOR,
+                    RequestKind::Reset,
+                    Some(ProcessKind::Supervisor),
                 )?;
             }
             request(
                 &self.request_pub,
-                request_kind::START,
-                process_kind::SIMULATOR,
+                RequestKind::Start,
+                Some(ProcessKind::Simulator),
             )?;
         }
         Ok(())
@@ -638,7 +638,7 @@ impl Session<'_> {
             }
             self.children.check_alive()?;
             if safety::latest(&self.monitor.verdict, Duration::from_millis(100))?
-                .is_some_and(|v| v.state == crane_ipc::supervisor_state::ARMED)
+                .is_some_and(|v| v.state() == Ok(crane_ipc::SupervisorState::Armed))
             {
                 return Ok(true);
             }
@@ -707,13 +707,13 @@ impl Session<'_> {
                 // was sent; a repeated start is harmless.
                 request(
                     &self.request_pub,
-                    request_kind::START,
-                    process_kind::SIMULATOR,
+                    RequestKind::Start,
+                    Some(ProcessKind::Simulator),
                 )?;
             }
             if self.monitor.score.move_done() && !self.stop_sent {
                 // Real time: the move has run its duration; the next tick is the last.
-                request(&self.request_pub, request_kind::STOP, self.io_kind)?;
+                request(&self.request_pub, RequestKind::Stop, Some(self.io_kind))?;
                 self.stop_sent = true;
             }
             if !self.reap()? {
@@ -815,8 +815,7 @@ impl Session<'_> {
             let _ = monitor.poll();
         };
         self.children.stop_io(
-            Some(&self.request_pub),
-            self.io_kind,
+            Some((&self.request_pub, self.io_kind)),
             self.request_wait,
             &mut poll,
         );

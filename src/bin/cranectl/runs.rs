@@ -10,7 +10,7 @@ use crane_config::Config;
 use crane_control::Setpoint;
 use crane_ipc::{
     CommandSample, RequestSample, SensorSample, SetpointSample, StatusSample, SupervisorSample,
-    command_flags, supervisor_state,
+    command_flags,
 };
 use crane_node::record::{self, channel};
 use crane_plant::State;
@@ -604,7 +604,7 @@ fn score_lifetime(r: &Run, l: &Lifetime) -> Result<LifetimeReport, Failure> {
     let mut armed = false;
     for v in &l.verdicts {
         // Armed or recovering: force allowed, so a change to tripped is a trip.
-        let now_armed = v.state != supervisor_state::TRIPPED;
+        let now_armed = v.permits_force();
         if armed && !now_armed {
             trips.push(Trip {
                 tick: v.trip_seq,

@@ -5,8 +5,8 @@ use crate::Failure;
 use crate::cli::{ResetArgs, RigSelect};
 use crane_envelope::Check;
 use crane_ipc::{
-    RequestSample, Rig, SupervisorSample, drain, process_kind, request_kind, send, sensor_flags,
-    supervisor_state, trip_reason,
+    ProcessKind, Reason, RequestKind, RequestSample, Rig, SupervisorSample, SupervisorState, drain,
+    send, sensor_flags,
 };
 use crane_tick::monotonic_ns;
 use serde::Serialize;
@@ -22,18 +22,13 @@ fn ipc(e: impl std::fmt::Display) -> Failure {
 /// Publish one operator request.
 pub fn request(
     publisher: &crane_ipc::Pub<RequestSample>,
-    kind: u32,
-    target_process: u32,
+    kind: RequestKind,
+    target: Option<ProcessKind>,
 ) -> Result<(), Failure> {
     send(
         "request",
         publisher,
-        RequestSample {
-            seq: 0,
-            stamp_ns: monotonic_ns(),
-            kind,
-            target_process,
-        },
+        RequestSample::new(kind, target, monotonic_ns()),
     )
     .map_err(ipc)
 }
@@ -57,26 +52,27 @@ pub fn latest(
 /// A reason code with its value and limit, in words and the units an operator reads.
 pub fn reason_text(code: u32, value: f64, limit: f64) -> String {
     let deg = f64::to_degrees;
-    match code {
-        trip_reason::NONE => "none".into(),
-        trip_reason::START_UP => "start-up: armed by an operator's reset only".into(),
-        trip_reason::ESTOP => "operator e-stop".into(),
-        trip_reason::NOT_AT_REST_SPEED => {
+    match Reason::try_from(code) {
+        Err(_) => format!("unknown reason {code} (value {value}, limit {limit})"),
+        Ok(Reason::None) => "none".into(),
+        Ok(Reason::StartUp) => "start-up: armed by an operator's reset only".into(),
+        Ok(Reason::EStop) => "operator e-stop".into(),
+        Ok(Reason::NotAtRestSpeed) => {
             format!("not at rest: trolley speed {value:.4} m/s above {limit} m/s")
         }
-        trip_reason::NOT_AT_REST_SWING => format!(
+        Ok(Reason::NotAtRestSwing) => format!(
             "not at rest: swing {:.3} deg above {:.3} deg",
             deg(value),
             deg(limit)
         ),
-        trip_reason::NOT_AT_REST_SWING_RATE => format!(
+        Ok(Reason::NotAtRestSwingRate) => format!(
             "not at rest: swing rate {:.3} deg/s above {:.3} deg/s",
             deg(value),
             deg(limit)
         ),
-        trip_reason::NO_OBSERVATION => "no sensor sample seen yet".into(),
-        trip_reason::NO_RECOVERY => "this supervisor has no recovery".into(),
-        _ => match Check::from_code(code) {
+        Ok(Reason::NoObservation) => "no sensor sample seen yet".into(),
+        Ok(Reason::NoRecovery) => "this supervisor has no recovery".into(),
+        Ok(Reason::Check(code)) => match Check::from_code(code) {
             Some(check) => check_text(check, value, limit),
             None => format!("unknown reason {code} (value {value}, limit {limit})"),
         },
@@ -171,10 +167,11 @@ pub struct SupervisorView {
 
 impl From<&SupervisorSample> for SupervisorView {
     fn from(v: &SupervisorSample) -> Self {
-        let tripped = v.state == supervisor_state::TRIPPED;
+        let state = v.state();
+        let tripped = !v.permits_force();
         SupervisorView {
             seq: v.seq,
-            state: supervisor_state::name(v.state),
+            state: state.map_or("unknown", SupervisorState::name),
             reason: tripped.then(|| reason_text(v.reason, v.value, v.limit)),
             trips: v.trips,
             last_trip: (v.trip_seq != crane_ipc::NO_TICK)
@@ -240,7 +237,7 @@ pub fn reset_supervisor(
     sub: &crane_ipc::Sub<SupervisorSample>,
     baseline: &SupervisorSample,
 ) -> Result<ResetOutcome, Failure> {
-    ask_supervisor(request_pub, sub, baseline, request_kind::RESET)
+    ask_supervisor(request_pub, sub, baseline, RequestKind::Reset)
 }
 
 /// Send the supervisor a reset or a recovery request (`kind`) and wait for its answer.
@@ -248,9 +245,9 @@ fn ask_supervisor(
     request_pub: &crane_ipc::Pub<RequestSample>,
     sub: &crane_ipc::Sub<SupervisorSample>,
     baseline: &SupervisorSample,
-    kind: u32,
+    kind: RequestKind,
 ) -> Result<ResetOutcome, Failure> {
-    request(request_pub, kind, process_kind::SUPERVISOR)?;
+    request(request_pub, kind, Some(ProcessKind::Supervisor))?;
     let until = Instant::now() + ANSWER_TIMEOUT;
     while Instant::now() < until {
         let mut answer = None;
@@ -287,13 +284,17 @@ pub fn estop(args: &RigSelect) -> Result<(), Failure> {
     let sub = rig.supervisor().map_err(ipc)?.subscriber(64).map_err(ipc)?;
     let request_pub = rig.request().map_err(ipc)?.publisher(&rig).map_err(ipc)?;
     let sent_ns = monotonic_ns();
-    request(&request_pub, request_kind::ESTOP, process_kind::SUPERVISOR)?;
+    request(
+        &request_pub,
+        RequestKind::Estop,
+        Some(ProcessKind::Supervisor),
+    )?;
     let until = Instant::now() + ANSWER_TIMEOUT;
     let mut resent = false;
     while Instant::now() < until {
         let mut confirmed = None;
         drain("supervisor", &sub, |v| {
-            if v.stamp_ns > sent_ns && v.state == supervisor_state::TRIPPED && v.estops > 0 {
+            if v.stamp_ns > sent_ns && !v.permits_force() && v.estops > 0 {
                 confirmed = Some(v);
             }
         })
@@ -310,7 +311,11 @@ pub fn estop(args: &RigSelect) -> Result<(), Failure> {
         if !resent && Instant::now() + ANSWER_TIMEOUT / 2 > until {
             // A supervisor that connected to the request channel just now may have
             // missed the first one.
-            request(&request_pub, request_kind::ESTOP, process_kind::SUPERVISOR)?;
+            request(
+                &request_pub,
+                RequestKind::Estop,
+                Some(ProcessKind::Supervisor),
+            )?;
             resent = true;
         }
         std::thread::sleep(Duration::from_millis(1));
@@ -341,20 +346,15 @@ pub fn reset(args: &ResetArgs) -> Result<(), Failure> {
     let started = Instant::now();
     let deadline = started + Duration::from_secs(args.timeout);
     let (kind, what) = if args.recover {
-        (request_kind::RECOVER, "recovery")
+        (RequestKind::Recover, "recovery")
     } else {
-        (request_kind::RESET, "reset")
+        (RequestKind::Reset, "reset")
     };
     let accepted = loop {
         match ask_supervisor(&request_pub, &sub, &baseline, kind)? {
             ResetOutcome::Armed(v) => break v,
             ResetOutcome::Refused(v) => {
-                let not_at_rest = matches!(
-                    v.refusal,
-                    trip_reason::NOT_AT_REST_SPEED
-                        | trip_reason::NOT_AT_REST_SWING
-                        | trip_reason::NOT_AT_REST_SWING_RATE
-                );
+                let not_at_rest = v.refusal().is_ok_and(Reason::is_not_at_rest);
                 let why = reason_text(v.refusal, v.refusal_value, v.refusal_limit);
                 if args.wait && !args.recover && not_at_rest && Instant::now() < deadline {
                     baseline = v;
@@ -377,7 +377,7 @@ pub fn reset(args: &ResetArgs) -> Result<(), Failure> {
             }
         }
     };
-    if accepted.state == supervisor_state::ARMED {
+    if accepted.state() == Ok(SupervisorState::Armed) {
         println!(
             "supervisor on prefix {prefix}: ARMED at tick {}",
             accepted.seq
@@ -411,14 +411,14 @@ fn wait_for_recovery(
         drain("supervisor", sub, |v| {
             if ended.is_none() && v.seq >= accepted.seq {
                 newest = v;
-                if v.trips > accepted.trips || v.state != supervisor_state::RECOVERING {
+                if v.trips > accepted.trips || v.state() != Ok(SupervisorState::Recovering) {
                     ended = Some(v);
                 }
             }
         })
         .map_err(ipc)?;
         match ended {
-            Some(v) if v.state == supervisor_state::ARMED => {
+            Some(v) if v.state() == Ok(SupervisorState::Armed) => {
                 println!(
                     "supervisor on prefix {prefix}: ARMED at tick {}, after {} ticks of \
                      recovery ({:.1} s since the request)",
@@ -443,7 +443,7 @@ fn wait_for_recovery(
          supervisor is still recovering",
         started.elapsed().as_secs_f64(),
         newest.seq,
-        supervisor_state::name(newest.state)
+        newest.state().map_or("unknown", SupervisorState::name)
     )))
 }
 
@@ -470,7 +470,7 @@ mod tests {
             ),
             "hardware stop input: e-stop input"
         );
-        assert!(reason_text(trip_reason::NOT_AT_REST_SWING, 0.02, 0.01).contains("deg above"));
+        assert!(reason_text(Reason::NotAtRestSwing.code(), 0.02, 0.01).contains("deg above"));
         for code in crane_envelope::ALL.map(Check::code) {
             assert!(
                 !reason_text(code, 1.0, 2.0).starts_with("unknown"),

@@ -15,7 +15,7 @@
 //! child ends: children are spawned from cranectl's main thread only.
 
 use crate::Failure;
-use crane_ipc::{Pub, RequestSample, request_kind};
+use crane_ipc::{ProcessKind, Pub, RequestKind, RequestSample};
 use crane_node::process::PARENT_PID_ENV;
 use crane_node::{LoggerReport, ProcessReport};
 use serde::Serialize;
@@ -259,20 +259,19 @@ impl Children {
         self.procs.iter().any(|c| c.role == role && c.running())
     }
 
-    /// Stop the I/O process: a stop request for `io_kind` (if a publisher is given),
-    /// up to `request_wait` for it to go, then SIGTERM, up to the SIGTERM wait, then
-    /// SIGKILL. `poll` runs while waiting (cranectl keeps reading the channels, so it
-    /// sees the closing sample).
+    /// Stop the I/O process: a stop request (if a publisher is given, with the I/O
+    /// process's kind), up to `request_wait` for it to go, then SIGTERM, up to the
+    /// SIGTERM wait, then SIGKILL. `poll` runs while waiting (cranectl keeps reading the
+    /// channels, so it sees the closing sample).
     pub fn stop_io(
         &mut self,
-        requests: Option<&Pub<RequestSample>>,
-        io_kind: u32,
+        ask: Option<(&Pub<RequestSample>, ProcessKind)>,
         request_wait: Duration,
         poll: &mut dyn FnMut(),
     ) {
         self.stop(
             |r| r == Role::Io,
-            requests.map(|p| (p, io_kind)),
+            ask.map(|(p, io_kind)| (p, Some(io_kind))),
             request_wait,
             poll,
         );
@@ -287,7 +286,7 @@ impl Children {
     ) {
         self.stop(
             |r| r != Role::Io,
-            requests.map(|p| (p, 0)),
+            requests.map(|p| (p, None)),
             request_wait,
             poll,
         );
@@ -296,7 +295,7 @@ impl Children {
     fn stop(
         &mut self,
         which: impl Fn(Role) -> bool,
-        ask: Option<(&Pub<RequestSample>, u32)>,
+        ask: Option<(&Pub<RequestSample>, Option<ProcessKind>)>,
         request_wait: Duration,
         poll: &mut dyn FnMut(),
     ) {
@@ -305,7 +304,7 @@ impl Children {
         }
         if let Some((publisher, target)) = ask {
             // A failed request only means SIGTERM comes sooner.
-            if crate::safety::request(publisher, request_kind::STOP, target).is_ok() {
+            if crate::safety::request(publisher, RequestKind::Stop, target).is_ok() {
                 self.wait_for(&which, How::Stopped, Instant::now() + request_wait, poll);
             }
         }
@@ -428,7 +427,7 @@ fn tail(lines: &[String], name: &str) -> String {
 impl Drop for Children {
     fn drop(&mut self) {
         if self.procs.iter().any(ChildProc::running) {
-            self.stop_io(None, 0, Duration::ZERO, &mut || {});
+            self.stop_io(None, Duration::ZERO, &mut || {});
             self.stop_rest(None, Duration::ZERO, &mut || {});
         }
     }
