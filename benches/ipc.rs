@@ -5,7 +5,7 @@
 //! `cargo bench --bench ipc`. Each runs with two subscribers / one listener attached,
 //! as on the rig (controller, supervisor).
 
-use crane_ipc::{Rig, SensorSample, clear, drain, notify, send};
+use crane_ipc::{Rig, SensorSample};
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 
@@ -22,22 +22,18 @@ fn bench(c: &mut Criterion) {
     let sample = SensorSample::default();
 
     c.bench_function("sensor_send_two_subscribers", |b| {
-        b.iter(|| send("sensor", &publisher, black_box(sample)))
+        b.iter(|| publisher.send(black_box(sample)))
     });
     c.bench_function("sensor_drain_one", |b| {
         b.iter(|| {
-            send("sensor", &publisher, sample).unwrap();
-            drain("sensor", &sub_a, |s| {
+            publisher.send(sample).unwrap();
+            sub_a.drain(|s| {
                 black_box(s);
             })
         })
     });
-    c.bench_function("notify_one_listener", |b| {
-        b.iter(|| notify("sensor-ready", &notifier))
-    });
-    c.bench_function("clear_listener", |b| {
-        b.iter(|| clear("sensor-ready", &listener))
-    });
+    c.bench_function("notify_one_listener", |b| b.iter(|| notifier.notify()));
+    c.bench_function("clear_listener", |b| b.iter(|| listener.clear()));
     c.bench_function("monotonic_ns", |b| b.iter(crane_tick::monotonic_ns));
     drop(sub_b);
 }

@@ -4,7 +4,7 @@
 
 #![allow(dead_code)] // each test binary uses a different part
 
-use crane_ipc::{CommandSample, Rig, SensorSample, SupervisorSample, drain};
+use crane_ipc::{CommandSample, Rig, SensorSample, SupervisorSample};
 use std::path::PathBuf;
 use std::process::{Child, Command, Output, Stdio};
 use std::sync::{Mutex, MutexGuard};
@@ -166,19 +166,19 @@ impl Watch {
 
     pub fn sensors(&self) -> Vec<SensorSample> {
         let mut v = Vec::new();
-        drain("sensor", &self.sensor, |s| v.push(s)).unwrap();
+        self.sensor.drain(|s| v.push(s)).unwrap();
         v
     }
 
     pub fn commands(&self) -> Vec<CommandSample> {
         let mut v = Vec::new();
-        drain("command", &self.command, |c| v.push(c)).unwrap();
+        self.command.drain(|c| v.push(c)).unwrap();
         v
     }
 
     pub fn verdicts(&self) -> Vec<SupervisorSample> {
         let mut v = Vec::new();
-        drain("supervisor", &self.verdict, |s| v.push(s)).unwrap();
+        self.verdict.drain(|s| v.push(s)).unwrap();
         v
     }
 }

@@ -51,7 +51,7 @@ use crate::samples::{
 use iceoryx2::node::NodeView;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
-use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::publisher::{Publisher, PublisherCreateError};
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::port::{LoanError, ReceiveError, SendError};
 use iceoryx2::prelude::*;
@@ -68,10 +68,136 @@ use std::time::Duration;
 /// ports: each port is used by one thread only).
 pub type Ipc = ipc::Service;
 
-/// A publisher of `T`.
-pub type Pub<T> = Publisher<Ipc, T, ()>;
-/// A subscriber of `T`.
-pub type Sub<T> = Subscriber<Ipc, T, ()>;
+/// A publisher of `T` on one channel, which it names in its errors.
+pub struct Pub<T: Debug + ZeroCopySend + 'static> {
+    port: Publisher<Ipc, T, ()>,
+    channel: &'static str,
+}
+
+/// A subscriber of `T` on one channel, which it names in its errors.
+pub struct Sub<T: Debug + ZeroCopySend + 'static> {
+    port: Subscriber<Ipc, T, ()>,
+    channel: &'static str,
+}
+
+impl<T: Debug + Copy + ZeroCopySend + 'static> Pub<T> {
+    /// The channel's name.
+    pub fn channel(&self) -> &'static str {
+        self.channel
+    }
+
+    /// Connect subscribers that joined since the last send, so that a channel with
+    /// history hands them its samples without waiting for the next one.
+    pub fn update_connections(&self) -> Result<(), PortError> {
+        use iceoryx2::port::update_connections::UpdateConnections;
+        self.port
+            .update_connections()
+            .map_err(|e| PortError::Connections(self.channel, e))
+    }
+
+    /// Publish one sample (loaned, written, sent: subscribers never see it
+    /// half-written).
+    #[inline]
+    pub fn send(&self, value: T) -> Result<(), PortError> {
+        let slot = self
+            .port
+            .loan_uninit()
+            .map_err(|e| PortError::Loan(self.channel, e))?;
+        slot.write_payload(value)
+            .send()
+            .map(|_| ())
+            .map_err(|e| PortError::Send(self.channel, e))
+    }
+}
+
+impl<T: Debug + Copy + ZeroCopySend + 'static> Sub<T> {
+    /// The channel's name.
+    pub fn channel(&self) -> &'static str {
+        self.channel
+    }
+
+    /// Receive every waiting sample, calling `each` on each in order; returns how many.
+    #[inline]
+    pub fn drain(&self, mut each: impl FnMut(T)) -> Result<usize, PortError> {
+        let mut n = 0;
+        loop {
+            match self.port.receive() {
+                Ok(Some(sample)) => {
+                    each(*sample);
+                    n += 1;
+                }
+                Ok(None) => return Ok(n),
+                Err(e) => return Err(PortError::Receive(self.channel, e)),
+            }
+        }
+    }
+}
+
+/// The notifier of one event, which it names in its errors.
+pub struct Notify {
+    port: Notifier<Ipc>,
+    event: &'static str,
+}
+
+impl Notify {
+    /// Wake every listener.
+    #[inline]
+    pub fn notify(&self) -> Result<(), PortError> {
+        self.port
+            .notify()
+            .map(|_| ())
+            .map_err(|_| PortError::Event(self.event))
+    }
+}
+
+/// A listener of one event, which it names in its errors.
+pub struct Listen {
+    port: Listener<Ipc>,
+    event: &'static str,
+}
+
+impl Listen {
+    /// Wait up to `timeout` for the event (returns at once if one is pending); `true`
+    /// if one came. All pending notifications are consumed.
+    ///
+    /// The timeout is kept to the microsecond: the wait is a `ppoll` on the listener's
+    /// socket, whose timeout is an hrtimer. iceoryx2's own `timed_wait` sets
+    /// `SO_RCVTIMEO`, which the kernel counts in jiffies (1 to 4 ms), and its WaitSet
+    /// rounds to whole milliseconds: either would turn a 0.5 ms budget inside a 1 ms
+    /// tick into several ms.
+    #[inline]
+    pub fn wait(&self, timeout: Duration) -> Result<bool, PortError> {
+        // SAFETY: the descriptor belongs to `self.port`, which is borrowed for this
+        // whole call and never closes or replaces its descriptor while it lives; the
+        // raw value is only wrapped in a `BorrowedFd` bound to that borrow, never stored
+        // or closed.
+        #[allow(unsafe_code)]
+        let fd = unsafe { BorrowedFd::borrow_raw(self.port.file_descriptor().native_handle()) };
+        let mut fds = [PollFd::new(fd, PollFlags::POLLIN)];
+        let ready = match ppoll(&mut fds, Some(TimeSpec::from_duration(timeout)), None) {
+            Ok(n) => n > 0,
+            Err(Errno::EINTR) => false,
+            Err(_) => return Err(PortError::Event(self.event)),
+        };
+        if !ready {
+            return Ok(false);
+        }
+        let mut woke = false;
+        self.port
+            .try_wait(|_| woke = true)
+            .map_err(|_| PortError::Event(self.event))?;
+        Ok(woke)
+    }
+
+    /// Consume pending notifications without waiting.
+    #[inline]
+    pub fn clear(&self) -> Result<(), PortError> {
+        self.port
+            .try_wait(|_| {})
+            .map(|_| ())
+            .map_err(|_| PortError::Event(self.event))
+    }
+}
 
 /// Settings of one publish-subscribe channel.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -235,6 +361,12 @@ pub enum PortError {
     /// An event could not be sent or waited for.
     #[error("{0}: event failed")]
     Event(&'static str),
+    /// New subscribers could not be connected.
+    #[error("{0}: cannot connect new subscribers: {1:?}")]
+    Connections(
+        &'static str,
+        iceoryx2::port::update_connections::ConnectionFailure,
+    ),
 }
 
 /// One publish-subscribe channel of a rig.
@@ -259,9 +391,12 @@ impl<T: Debug + Copy + ZeroCopySend + 'static> Channel<T> {
     /// holds it.
     pub fn publisher(&self, rig: &Rig) -> Result<Pub<T>, IpcError> {
         match self.factory.publisher_builder().create() {
-            Ok(p) => Ok(p),
+            Ok(port) => Ok(Pub {
+                port,
+                channel: self.spec.name,
+            }),
             Err(e) => {
-                let too_many = format!("{e:?}").contains("ExceedsMaxSupportedPublishers");
+                let too_many = e == PublisherCreateError::ExceedsMaxSupportedPublishers;
                 if too_many && self.spec.max_publishers == 1 {
                     Err(IpcError::AlreadyPublished {
                         service: self.service_name.clone(),
@@ -286,6 +421,10 @@ impl<T: Debug + Copy + ZeroCopySend + 'static> Channel<T> {
             .subscriber_builder()
             .buffer_size(buffer)
             .create()
+            .map(|port| Sub {
+                port,
+                channel: self.spec.name,
+            })
             .map_err(|e| IpcError::Port {
                 port: "subscriber",
                 service: self.service_name.clone(),
@@ -344,16 +483,21 @@ impl<T: Debug + Copy + ZeroCopySend + 'static> Channel<T> {
 
 /// One event service of a rig.
 pub struct Event {
+    name: &'static str,
     service_name: String,
     factory: EventFactory<Ipc>,
 }
 
 impl Event {
     /// A notifier.
-    pub fn notifier(&self) -> Result<Notifier<Ipc>, IpcError> {
+    pub fn notifier(&self) -> Result<Notify, IpcError> {
         self.factory
             .notifier_builder()
             .create()
+            .map(|port| Notify {
+                port,
+                event: self.name,
+            })
             .map_err(|e| IpcError::Port {
                 port: "notifier",
                 service: self.service_name.clone(),
@@ -362,104 +506,20 @@ impl Event {
     }
 
     /// A listener.
-    pub fn listener(&self) -> Result<Listener<Ipc>, IpcError> {
+    pub fn listener(&self) -> Result<Listen, IpcError> {
         self.factory
             .listener_builder()
             .create()
+            .map(|port| Listen {
+                port,
+                event: self.name,
+            })
             .map_err(|e| IpcError::Port {
                 port: "listener",
                 service: self.service_name.clone(),
                 reason: format!("{e:?}"),
             })
     }
-}
-
-/// Publish one sample (loaned, written, sent: subscribers never see it half-written).
-#[inline]
-pub fn send<T: Debug + Copy + ZeroCopySend + 'static>(
-    channel: &'static str,
-    publisher: &Pub<T>,
-    value: T,
-) -> Result<(), PortError> {
-    let slot = publisher
-        .loan_uninit()
-        .map_err(|e| PortError::Loan(channel, e))?;
-    slot.write_payload(value)
-        .send()
-        .map(|_| ())
-        .map_err(|e| PortError::Send(channel, e))
-}
-
-/// Receive every waiting sample, calling `each` on each in order; returns how many.
-#[inline]
-pub fn drain<T: Debug + Copy + ZeroCopySend + 'static>(
-    channel: &'static str,
-    subscriber: &Sub<T>,
-    mut each: impl FnMut(T),
-) -> Result<usize, PortError> {
-    let mut n = 0;
-    loop {
-        match subscriber.receive() {
-            Ok(Some(sample)) => {
-                each(*sample);
-                n += 1;
-            }
-            Ok(None) => return Ok(n),
-            Err(e) => return Err(PortError::Receive(channel, e)),
-        }
-    }
-}
-
-/// Wake every listener of an event.
-#[inline]
-pub fn notify(channel: &'static str, notifier: &Notifier<Ipc>) -> Result<(), PortError> {
-    notifier
-        .notify()
-        .map(|_| ())
-        .map_err(|_| PortError::Event(channel))
-}
-
-/// Wait up to `timeout` for an event (returns at once if one is pending); `true` if one
-/// came. All pending notifications are consumed.
-///
-/// The timeout is kept to the microsecond: the wait is a `ppoll` on the listener's
-/// socket, whose timeout is an hrtimer. iceoryx2's own `timed_wait` sets `SO_RCVTIMEO`,
-/// which the kernel counts in jiffies (1 to 4 ms), and its WaitSet rounds to whole
-/// milliseconds: either would turn a 0.5 ms budget inside a 1 ms tick into several ms.
-#[inline]
-pub fn wait(
-    channel: &'static str,
-    listener: &Listener<Ipc>,
-    timeout: Duration,
-) -> Result<bool, PortError> {
-    // SAFETY: the descriptor belongs to `listener`, which is borrowed for this whole
-    // call and never closes or replaces its descriptor while it lives; the raw value is
-    // only wrapped in a `BorrowedFd` bound to that borrow, never stored or closed.
-    #[allow(unsafe_code)]
-    let fd = unsafe { BorrowedFd::borrow_raw(listener.file_descriptor().native_handle()) };
-    let mut fds = [PollFd::new(fd, PollFlags::POLLIN)];
-    let ready = match ppoll(&mut fds, Some(TimeSpec::from_duration(timeout)), None) {
-        Ok(n) => n > 0,
-        Err(Errno::EINTR) => false,
-        Err(_) => return Err(PortError::Event(channel)),
-    };
-    if !ready {
-        return Ok(false);
-    }
-    let mut woke = false;
-    listener
-        .try_wait(|_| woke = true)
-        .map_err(|_| PortError::Event(channel))?;
-    Ok(woke)
-}
-
-/// Consume pending notifications without waiting.
-#[inline]
-pub fn clear(channel: &'static str, listener: &Listener<Ipc>) -> Result<(), PortError> {
-    listener
-        .try_wait(|_| {})
-        .map(|_| ())
-        .map_err(|_| PortError::Event(channel))
 }
 
 /// Open or create a service. Two processes starting at once may both try to create it;
@@ -611,7 +671,7 @@ impl Rig {
         })
     }
 
-    fn event(&self, channel: &str) -> Result<Event, IpcError> {
+    fn event(&self, channel: &'static str) -> Result<Event, IpcError> {
         let (service_name, name) = self.iceoryx2_name(channel)?;
         let factory = retrying(&service_name, || {
             self.node
@@ -626,6 +686,7 @@ impl Rig {
                 .open_or_create()
         })?;
         Ok(Event {
+            name: channel,
             service_name,
             factory,
         })

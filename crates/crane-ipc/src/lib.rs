@@ -2,17 +2,19 @@
 //! iceoryx2 services they travel on (docs/architecture.md, "Channels").
 //!
 //! - [`samples`]: the fixed-size `#[repr(C)]` sample types, versioned by type name.
+//! - [`protocol`]: the codes the samples carry, as enums decoded at the boundary.
 //! - [`channels`]: [`Rig`], one process's handle on the services of one rig, opened
-//!   with one set of deliberately chosen settings; [`send`], [`drain`], [`notify`] and
-//!   [`wait`] for the per-tick path (allocation-free, errors as `Copy` values).
+//!   with one set of deliberately chosen settings; its ports know their channel, and
+//!   [`Pub::send`], [`Sub::drain`], [`Notify::notify`] and [`Listen::wait`] are the
+//!   per-tick path (allocation-free, errors as values that name the channel).
 
 pub mod channels;
 pub mod protocol;
 pub mod samples;
 
 pub use channels::{
-    Channel, ChannelSpec, Cleanup, Event, Ipc, IpcError, PortError, Pub, Rig, Sub, clear, drain,
-    iceoryx2_root, notify, send, use_iceoryx2_config, wait,
+    Channel, ChannelSpec, Cleanup, Event, Ipc, IpcError, Listen, Notify, PortError, Pub, Rig, Sub,
+    iceoryx2_root, use_iceoryx2_config,
 };
 pub use protocol::{ProcessKind, Reason, RequestKind, SupervisorState, UnknownCode};
 pub use samples::*;

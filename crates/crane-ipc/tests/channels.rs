@@ -1,7 +1,7 @@
 //! The channels over real iceoryx2, in one process (the system tests in the root
 //! package cover separate processes).
 
-use crane_ipc::{IpcError, Rig, SensorSample, SetpointSample, drain, notify, send, wait};
+use crane_ipc::{IpcError, Rig, SensorSample, SetpointSample};
 use std::time::Duration;
 
 fn prefix(test: &str) -> String {
@@ -21,10 +21,10 @@ fn a_sample_arrives_whole_and_in_order() {
             truth: [1.0, 2.0, 3.0, seq as f64],
             ..SensorSample::default()
         };
-        send("sensor", &publisher, s).unwrap();
+        publisher.send(s).unwrap();
     }
     let mut got = Vec::new();
-    let n = drain("sensor", &subscriber, |s| got.push(s)).unwrap();
+    let n = subscriber.drain(|s| got.push(s)).unwrap();
     assert_eq!(n, 10);
     for (i, s) in got.iter().enumerate() {
         assert_eq!(s.seq, i as u64);
@@ -44,10 +44,10 @@ fn a_full_subscriber_loses_its_oldest_samples_and_never_blocks_the_publisher() {
             seq,
             ..SensorSample::default()
         };
-        send("sensor", &publisher, s).unwrap();
+        publisher.send(s).unwrap();
     }
     let mut got = Vec::new();
-    drain("sensor", &slow, |s| got.push(s.seq)).unwrap();
+    slow.drain(|s| got.push(s.seq)).unwrap();
     assert_eq!(got, vec![98, 99], "the newest two survive");
 }
 
@@ -78,9 +78,9 @@ fn an_event_wakes_a_listener_and_a_timeout_returns_false() {
     let ready = rig.sensor_ready().unwrap();
     let notifier = ready.notifier().unwrap();
     let listener = ready.listener().unwrap();
-    assert!(!wait("sensor-ready", &listener, Duration::from_millis(5)).unwrap());
-    notify("sensor-ready", &notifier).unwrap();
-    assert!(wait("sensor-ready", &listener, Duration::from_secs(5)).unwrap());
+    assert!(!listener.wait(Duration::from_millis(5)).unwrap());
+    notifier.notify().unwrap();
+    assert!(listener.wait(Duration::from_secs(5)).unwrap());
 }
 
 #[test]
@@ -89,31 +89,25 @@ fn a_late_setpoint_subscriber_gets_the_last_target() {
     let setpoint = rig.setpoint().unwrap();
     let publisher = setpoint.publisher(&rig).unwrap();
     for (seq, target_m) in [(0, 0.1), (1, 0.4)] {
-        send(
-            "setpoint",
-            &publisher,
-            SetpointSample {
+        publisher
+            .send(SetpointSample {
                 seq,
                 stamp_ns: 0,
                 target_m,
-            },
-        )
-        .unwrap();
+            })
+            .unwrap();
     }
     let late = setpoint.subscriber(4).unwrap();
     // History is delivered when the publisher next updates its connections.
-    send(
-        "setpoint",
-        &publisher,
-        SetpointSample {
+    publisher
+        .send(SetpointSample {
             seq: 2,
             stamp_ns: 0,
             target_m: 0.4,
-        },
-    )
-    .unwrap();
+        })
+        .unwrap();
     let mut got = Vec::new();
-    drain("setpoint", &late, |s| got.push(s.seq)).unwrap();
+    late.drain(|s| got.push(s.seq)).unwrap();
     assert_eq!(
         got,
         vec![1, 2],

@@ -223,7 +223,7 @@ pub fn requests(
     me: ProcessKind,
 ) -> Result<Requests, NodeError> {
     let mut r = Requests::default();
-    crane_ipc::drain("request", subscriber, |q| r.note(&q, me))?;
+    subscriber.drain(|q| r.note(&q, me))?;
     Ok(r)
 }
 

@@ -22,7 +22,7 @@ use crane_config::{Config, WakeMode};
 use crane_control::Setpoint;
 use crane_ipc::{
     CommandSample, ProcessKind, RequestSample, SensorSample, SupervisorSample, SupervisorState,
-    command_flags, drain, notify, send, wait,
+    command_flags,
 };
 use crane_plant::State;
 use crane_tick::{Shutdown, Ticker, TimingStats, enter_realtime, monotonic_ns};
@@ -79,7 +79,7 @@ pub fn run_controller(config: &Config, shutdown: &Shutdown) -> Result<ProcessRep
         // Wake.
         match rt.controller_wake {
             WakeMode::Event => {
-                if !wait("sensor-ready", &ready, IDLE_WAIT)? {
+                if !ready.wait(IDLE_WAIT)? {
                     if handle_requests(&request_sub, &status_pub, policy_now, steps, &stats, lost)?
                     {
                         break;
@@ -93,7 +93,7 @@ pub fn run_controller(config: &Config, shutdown: &Shutdown) -> Result<ProcessRep
                 }
                 None => {
                     // Learn the I/O process's grid from its first sample.
-                    if !wait("sensor-ready", &ready, IDLE_WAIT)? {
+                    if !ready.wait(IDLE_WAIT)? {
                         continue;
                     }
                 }
@@ -103,7 +103,7 @@ pub fn run_controller(config: &Config, shutdown: &Shutdown) -> Result<ProcessRep
 
         // The newest sample; anything older that was waiting is skipped (and counted).
         let mut newest: Option<SensorSample> = None;
-        drain("sensor", &sensor_sub, |s| newest = Some(s))?;
+        sensor_sub.drain(|s| newest = Some(s))?;
         let Some(sample) = newest else { continue };
         if let Some(l) = last
             && sample.seq <= l.seq
@@ -141,10 +141,8 @@ pub fn run_controller(config: &Config, shutdown: &Shutdown) -> Result<ProcessRep
             continue; // the I/O process is closing: it waits for no answer
         }
 
-        drain("setpoint", &setpoint_sub, |s| intent.set_target(s.target_m))?;
-        drain("supervisor", &verdict_sub, |v| {
-            verdict = Some(supervision(&v))
-        })?;
+        setpoint_sub.drain(|s| intent.set_target(s.target_m))?;
+        verdict_sub.drain(|v| verdict = Some(supervision(&v)))?;
         let plan = intent.plan(sample.x_m, verdict);
         let x_d = plan.target_m;
         let measured = State {
@@ -191,26 +189,22 @@ pub fn run_controller(config: &Config, shutdown: &Shutdown) -> Result<ProcessRep
             flags |= command_flags::RECOVERING;
         }
         let compute_ns = t1 - t0;
-        send(
-            "command",
-            &command_pub,
-            CommandSample {
-                seq: sample.seq,
-                stamp_ns: monotonic_ns(),
-                sensor_stamp_ns: sample.stamp_ns,
-                force_n: c.force_n,
-                raw_force_n: c.raw_force_n,
-                target_m: x_d,
-                feedforward_n: d.feedforward_n,
-                sliding_surface: d.sliding_surface,
-                errors: d.errors,
-                estimates: d.estimates,
-                performance_bound: d.performance_bound,
-                compute_ns: u32::try_from(compute_ns).unwrap_or(u32::MAX),
-                flags,
-            },
-        )?;
-        notify("answer", &answer)?;
+        command_pub.send(CommandSample {
+            seq: sample.seq,
+            stamp_ns: monotonic_ns(),
+            sensor_stamp_ns: sample.stamp_ns,
+            force_n: c.force_n,
+            raw_force_n: c.raw_force_n,
+            target_m: x_d,
+            feedforward_n: d.feedforward_n,
+            sliding_surface: d.sliding_surface,
+            errors: d.errors,
+            estimates: d.estimates,
+            performance_bound: d.performance_bound,
+            compute_ns: u32::try_from(compute_ns).unwrap_or(u32::MAX),
+            flags,
+        })?;
+        answer.notify()?;
         steps += 1;
         stats
             .lateness
@@ -260,11 +254,12 @@ fn handle_requests(
             overruns: 0,
             missed: lost,
         };
-        send(
-            "status",
-            status,
-            status_sample(ProcessKind::Controller, policy_now, counters, stats),
-        )?;
+        status.send(status_sample(
+            ProcessKind::Controller,
+            policy_now,
+            counters,
+            stats,
+        ))?;
     }
     Ok(stop)
 }

@@ -29,8 +29,7 @@ use crate::failsafe::{
 };
 use crane_config::Config;
 use crane_ipc::{
-    CommandSample, RequestSample, SensorSample, SupervisorSample, SupervisorState, drain, notify,
-    send, sensor_flags, wait,
+    CommandSample, RequestSample, SensorSample, SupervisorSample, SupervisorState, sensor_flags,
 };
 use crane_tick::{Shutdown, Ticker, TimingStats, enter_realtime, monotonic_ns, sleep_until_ns};
 use std::time::Duration;
@@ -195,8 +194,8 @@ fn io_loop<D: IoDevice>(
         // A notification left from an answer that came after its tick's budget only
         // makes the wait below look at the channel once more: cheaper than a system
         // call every tick to clear it.
-        send("sensor", &sensor_pub, sample)?;
-        notify("sensor-ready", &ready)?;
+        sensor_pub.send(sample)?;
+        ready.notify()?;
         let published_ns = monotonic_ns();
         if last_tick {
             // The closing sample carries the force of the last tick; nothing more is
@@ -211,12 +210,12 @@ fn io_loop<D: IoDevice>(
             deadline_ns + budget_ns
         };
         loop {
-            drain("command", &command_sub, |c| {
+            command_sub.drain(|c| {
                 if newest.is_none_or(|n| c.seq >= n.seq) {
                     newest = Some(c);
                 }
             })?;
-            drain("supervisor", &verdict_sub, |v| {
+            verdict_sub.drain(|v| {
                 if verdict.is_none_or(|n| v.seq >= n.seq) {
                     verdict = Some(v);
                 }
@@ -228,7 +227,7 @@ fn io_loop<D: IoDevice>(
             if now >= wait_until {
                 break;
             }
-            wait("answer", &answer, Duration::from_nanos(wait_until - now))?;
+            answer.wait(Duration::from_nanos(wait_until - now))?;
         }
         let work_start = monotonic_ns();
 
@@ -316,11 +315,12 @@ fn io_loop<D: IoDevice>(
         stop |= asked.stop;
         let report_now = asked.report;
         if report_now {
-            send(
-                "status",
-                &status_pub,
-                status_sample(device.process_kind(), policy_now, counters, &stats),
-            )?;
+            status_pub.send(status_sample(
+                device.process_kind(),
+                policy_now,
+                counters,
+                &stats,
+            ))?;
         }
         // The tick's own work: sampling and publishing, and applying; not the wait.
         let done = monotonic_ns();

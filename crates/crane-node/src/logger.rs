@@ -28,7 +28,7 @@ use crate::record::{self, channel};
 use crane_config::Config;
 use crane_ipc::{
     CommandSample, ProcessKind, RequestSample, SensorSample, SetpointSample, StatusSample,
-    SupervisorSample, drain, send,
+    SupervisorSample,
 };
 use crane_runfile::{Footer, GapRecord};
 use crane_tick::{SchedPolicy, Shutdown, TimingStats, monotonic_ns, sleep_until_ns};
@@ -373,7 +373,7 @@ pub fn run_logger(
         if shutdown.requested() {
             stop = Some("a signal (SIGINT or SIGTERM)");
         }
-        drain("request", &request_sub, |q: RequestSample| {
+        request_sub.drain(|q: RequestSample| {
             log.record(channel::REQUEST, &q);
             let mut asked = Requests::default();
             asked.note(&q, ProcessKind::Logger);
@@ -412,16 +412,12 @@ pub fn run_logger(
                 overruns: 0,
                 missed: log.tracks.iter().map(|t| t.missing).sum(),
             };
-            send(
-                "status",
-                &status_pub,
-                status_sample(
-                    ProcessKind::Logger,
-                    SchedPolicy::Other,
-                    counters,
-                    &TimingStats::new(),
-                ),
-            )?;
+            status_pub.send(status_sample(
+                ProcessKind::Logger,
+                SchedPolicy::Other,
+                counters,
+                &TimingStats::new(),
+            ))?;
         }
     }
     // What came in since, then the end record (unless the file is closed already).
@@ -461,15 +457,7 @@ fn unix_ns(t: SystemTime) -> u64 {
 
 /// Channel names by run-file id, for reports.
 fn name(id: u16) -> &'static str {
-    match id {
-        channel::SENSOR => "sensor",
-        channel::COMMAND => "command",
-        channel::SUPERVISOR => "supervisor",
-        channel::SETPOINT => "setpoint",
-        channel::REQUEST => "request",
-        channel::STATUS => "status",
-        _ => "unknown",
-    }
+    record::name(id).unwrap_or("unknown")
 }
 
 /// The logger's subscribers to the recorded channels (requests are read apart: they
@@ -565,15 +553,11 @@ impl Log {
             setpoint,
             status,
         } = subs;
-        drain("sensor", sensor, |s| self.tick(channel::SENSOR, s.seq, &s))?;
-        drain("command", command, |c| {
-            self.tick(channel::COMMAND, c.seq, &c)
-        })?;
-        drain("supervisor", verdict, |v| {
-            self.tick(channel::SUPERVISOR, v.seq, &v)
-        })?;
-        drain("setpoint", setpoint, |s| self.record(channel::SETPOINT, &s))?;
-        drain("status", status, |s| self.record(channel::STATUS, &s))?;
+        sensor.drain(|s| self.tick(channel::SENSOR, s.seq, &s))?;
+        command.drain(|c| self.tick(channel::COMMAND, c.seq, &c))?;
+        verdict.drain(|v| self.tick(channel::SUPERVISOR, v.seq, &v))?;
+        setpoint.drain(|s| self.record(channel::SETPOINT, &s))?;
+        status.drain(|s| self.record(channel::STATUS, &s))?;
         Ok(())
     }
 

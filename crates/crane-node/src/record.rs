@@ -7,6 +7,7 @@
 
 use bytemuck::Pod;
 use crane_config::Config;
+use crane_ipc::channels::{self, ChannelSpec};
 use crane_ipc::{
     CommandSample, RequestSample, SensorSample, SetpointSample, StatusSample, SupervisorSample,
 };
@@ -48,15 +49,34 @@ fn info<T: ZeroCopySend + Pod>(id: u16, name: &str) -> ChannelInfo {
     }
 }
 
+/// Every channel a run file records: its run-file id and the rig channel it records.
+const RECORDED: [(u16, ChannelSpec); 6] = [
+    (channel::SENSOR, channels::SENSOR),
+    (channel::COMMAND, channels::COMMAND),
+    (channel::SUPERVISOR, channels::SUPERVISOR),
+    (channel::SETPOINT, channels::SETPOINT),
+    (channel::REQUEST, channels::REQUEST),
+    (channel::STATUS, channels::STATUS),
+];
+
+/// The name of the channel with run-file id `id` (the rig channel's name), if any.
+pub fn name(id: u16) -> Option<&'static str> {
+    RECORDED
+        .iter()
+        .find(|(i, _)| *i == id)
+        .map(|(_, spec)| spec.name)
+}
+
 /// Every channel a run file records.
 pub fn channels() -> Vec<ChannelInfo> {
+    let name = |id| name(id).unwrap_or("unknown");
     vec![
-        info::<SensorSample>(channel::SENSOR, "sensor"),
-        info::<CommandSample>(channel::COMMAND, "command"),
-        info::<SupervisorSample>(channel::SUPERVISOR, "supervisor"),
-        info::<SetpointSample>(channel::SETPOINT, "setpoint"),
-        info::<RequestSample>(channel::REQUEST, "request"),
-        info::<StatusSample>(channel::STATUS, "status"),
+        info::<SensorSample>(channel::SENSOR, name(channel::SENSOR)),
+        info::<CommandSample>(channel::COMMAND, name(channel::COMMAND)),
+        info::<SupervisorSample>(channel::SUPERVISOR, name(channel::SUPERVISOR)),
+        info::<SetpointSample>(channel::SETPOINT, name(channel::SETPOINT)),
+        info::<RequestSample>(channel::REQUEST, name(channel::REQUEST)),
+        info::<StatusSample>(channel::STATUS, name(channel::STATUS)),
     ]
 }
 

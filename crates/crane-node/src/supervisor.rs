@@ -27,7 +27,7 @@ use crane_envelope::{
 };
 use crane_ipc::{
     CommandSample, NO_TICK, ProcessKind, Reason, SensorSample, SupervisorSample, SupervisorState,
-    drain, notify, send, sensor_flags, wait,
+    sensor_flags,
 };
 use crane_tick::{Shutdown, TimingStats, enter_realtime, monotonic_ns};
 use std::time::Duration;
@@ -231,7 +231,7 @@ pub fn run_supervisor(config: &Config, shutdown: &Shutdown) -> Result<ProcessRep
     while !shutdown.requested() {
         crate::service::beat();
         // Woken by a sample or by the idle timeout: either way, look at everything.
-        wait("sensor-ready", &ready, IDLE_WAIT)?;
+        ready.wait(IDLE_WAIT)?;
         let woke_ns = monotonic_ns();
         let a = requests(&request_sub, ProcessKind::Supervisor)?;
         if a.stop {
@@ -243,10 +243,10 @@ pub fn run_supervisor(config: &Config, shutdown: &Shutdown) -> Result<ProcessRep
         }
         reset_pending |= a.reset;
         recover_pending |= a.recover;
-        drain("setpoint", &setpoint_sub, |s| latch.set_target(s.target_m))?;
-        drain("command", &command_sub, |c| commands.insert(&c))?;
+        setpoint_sub.drain(|s| latch.set_target(s.target_m))?;
+        command_sub.drain(|c| commands.insert(&c))?;
         let mut newest: Option<u64> = None;
-        drain("sensor", &sensor_sub, |s| {
+        sensor_sub.drain(|s| {
             latch.observe(&observation(&s, commands.for_tick(s.seq, max_age)));
             if let Some(l) = last
                 && s.seq > l + 1
@@ -277,12 +277,8 @@ pub fn run_supervisor(config: &Config, shutdown: &Shutdown) -> Result<ProcessRep
         // A verdict for the newest sample; with none new, only an e-stop is worth
         // telling at once (on the last tick judged).
         if let Some(seq) = newest.or(last.filter(|_| a.estop)) {
-            send(
-                "supervisor",
-                &verdict_pub,
-                verdict_sample(seq, &latch, &history),
-            )?;
-            notify("answer", &answer)?;
+            verdict_pub.send(verdict_sample(seq, &latch, &history))?;
+            answer.notify()?;
             stats.compute.record_ns(monotonic_ns() - woke_ns);
         }
         if a.report {
@@ -291,11 +287,12 @@ pub fn run_supervisor(config: &Config, shutdown: &Shutdown) -> Result<ProcessRep
                 overruns: 0,
                 missed: lost,
             };
-            send(
-                "status",
-                &status_pub,
-                status_sample(ProcessKind::Supervisor, policy_now, counters, &stats),
-            )?;
+            status_pub.send(status_sample(
+                ProcessKind::Supervisor,
+                policy_now,
+                counters,
+                &stats,
+            ))?;
         }
     }
     tracing::info!(

@@ -11,7 +11,7 @@
 //! docs/realtime.md discusses it.
 
 use crane_config::Config;
-use crane_ipc::{ProcessKind, RequestKind, RequestSample, Rig, send};
+use crane_ipc::{ProcessKind, RequestKind, RequestSample, Rig};
 use crane_node::{
     IoDevice, IoOptions, Mode, Reading, SimDevice, run_controller, run_io, run_supervisor,
 };
@@ -132,29 +132,23 @@ fn the_process_loops_allocate_only_what_iceoryx2_allocates_per_sample() {
         std::thread::sleep(Duration::from_millis(1));
     }
     // Armed on sample 0, so the loops run their normal path (force applied).
-    send(
-        "request",
-        &requests,
-        RequestSample {
+    requests
+        .send(RequestSample {
             seq: 0,
             stamp_ns: 0,
             kind: RequestKind::Reset.code(),
             target_process: ProcessKind::Supervisor.code(),
-        },
-    )
-    .unwrap();
+        })
+        .unwrap();
     while marks[0].load(Ordering::SeqCst) == 0 {
-        send(
-            "request",
-            &requests,
-            RequestSample {
+        requests
+            .send(RequestSample {
                 seq: 0,
                 stamp_ns: 0,
                 kind: RequestKind::Start.code(),
                 target_process: ProcessKind::Simulator.code(),
-            },
-        )
-        .unwrap();
+            })
+            .unwrap();
         std::thread::sleep(Duration::from_millis(5));
     }
     assert_eq!(io.join().unwrap(), TO + 100);

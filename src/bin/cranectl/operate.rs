@@ -4,8 +4,7 @@ use crate::Failure;
 use crate::cli::{MoveArgs, RigSelect, StatusArgs};
 use crane_config::Config;
 use crane_ipc::{
-    CommandSample, RequestKind, Rig, SensorSample, SetpointSample, StatusSample, drain, policy,
-    send,
+    CommandSample, RequestKind, Rig, SensorSample, SetpointSample, StatusSample, policy,
 };
 use crane_tick::{DisplayNs, monotonic_ns};
 use serde::Serialize;
@@ -52,27 +51,25 @@ pub fn move_to(args: &MoveArgs) -> Result<(), Failure> {
     }
     let commands = rig.command().map_err(ipc)?.subscriber(64).map_err(ipc)?;
     let publisher = setpoint.publisher(&rig).map_err(ipc)?;
-    send(
-        "setpoint",
-        &publisher,
-        SetpointSample {
+    publisher
+        .send(SetpointSample {
             seq: 0,
             stamp_ns: monotonic_ns(),
             target_m: args.target,
-        },
-    )
-    .map_err(ipc)?;
+        })
+        .map_err(ipc)?;
     // The sample lives in this publisher's memory: stay until the controller has taken
     // it, which its commands show.
     let until = Instant::now() + ACK_TIMEOUT;
     while Instant::now() < until {
         let mut taken = None;
-        drain("command", &commands, |c| {
-            if c.target_m == args.target {
-                taken = Some(c.seq);
-            }
-        })
-        .map_err(ipc)?;
+        commands
+            .drain(|c| {
+                if c.target_m == args.target {
+                    taken = Some(c.seq);
+                }
+            })
+            .map_err(ipc)?;
         if let Some(seq) = taken {
             println!(
                 "target {} m taken by the controller on prefix {prefix} at tick {seq}",
@@ -147,22 +144,23 @@ pub fn status(args: &StatusArgs) -> Result<(), Failure> {
         .map_err(ipc)?
         .observer_publisher(&rig)
         .map_err(ipc)?;
-    send(
-        "request",
-        &request_pub,
-        crane_ipc::RequestSample::new(RequestKind::Report, None, monotonic_ns()),
-    )
-    .map_err(ipc)?;
+    request_pub
+        .send(crane_ipc::RequestSample::new(
+            RequestKind::Report,
+            None,
+            monotonic_ns(),
+        ))
+        .map_err(ipc)?;
     let mut last_sensor: Option<SensorSample> = None;
     let mut last_command: Option<CommandSample> = None;
     let mut last_verdict: Option<crane_ipc::SupervisorSample> = None;
     let mut answers: Vec<StatusSample> = Vec::new();
     let until = Instant::now() + LISTEN;
     while Instant::now() < until {
-        drain("sensor", &sensor_sub, |s| last_sensor = Some(s)).map_err(ipc)?;
-        drain("command", &command_sub, |c| last_command = Some(c)).map_err(ipc)?;
-        drain("supervisor", &verdict_sub, |v| last_verdict = Some(v)).map_err(ipc)?;
-        drain("status", &status_sub, |s| answers.push(s)).map_err(ipc)?;
+        sensor_sub.drain(|s| last_sensor = Some(s)).map_err(ipc)?;
+        command_sub.drain(|c| last_command = Some(c)).map_err(ipc)?;
+        verdict_sub.drain(|v| last_verdict = Some(v)).map_err(ipc)?;
+        status_sub.drain(|s| answers.push(s)).map_err(ipc)?;
         std::thread::sleep(Duration::from_millis(5));
     }
     let processes = rig

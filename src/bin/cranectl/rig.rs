@@ -41,7 +41,7 @@ use crane_config::Config;
 use crane_control::{Command as LimitedCommand, Diagnostics};
 use crane_ipc::{
     Channel, CommandSample, ProcessKind, Pub, RequestKind, RequestSample, Rig, SensorSample,
-    SetpointSample, Sub, SupervisorSample, command_flags, drain, send, sensor_flags,
+    SetpointSample, Sub, SupervisorSample, command_flags, sensor_flags,
 };
 use crane_metrics::{Metrics, MetricsAccumulator};
 use crane_node::{LoggerReport, ProcessReport};
@@ -399,19 +399,18 @@ impl Monitor {
     fn poll(&mut self) -> Result<(), Failure> {
         let sensors = &mut self.sensors;
         sensors.clear();
-        drain("sensor", &self.sensor, |s| sensors.push(s)).map_err(ipc)?;
+        self.sensor.drain(|s| sensors.push(s)).map_err(ipc)?;
         let score = &mut self.score;
-        drain("command", &self.command, |c| score.command(c)).map_err(ipc)?;
+        self.command.drain(|c| score.command(c)).map_err(ipc)?;
         for s in self.sensors.drain(..) {
             self.missed_in_a_row = s.missed_in_a_row;
             self.score.sensor(s, &mut self.trajectory);
             self.last_progress = Instant::now();
         }
         let score = &mut self.score;
-        drain("supervisor", &self.verdict, |v| {
-            score.last_verdict = Some(v)
-        })
-        .map_err(ipc)?;
+        self.verdict
+            .drain(|v| score.last_verdict = Some(v))
+            .map_err(ipc)?;
         Ok(())
     }
 }
@@ -481,11 +480,12 @@ impl Session<'_> {
             }
             request(&self.request_pub, RequestKind::Report, None)?;
             std::thread::sleep(Duration::from_millis(10));
-            drain("status", &status, |s: crane_ipc::StatusSample| {
-                supervisor |= s.process() == Ok(ProcessKind::Supervisor);
-                controller |= s.process() == Ok(ProcessKind::Controller);
-            })
-            .map_err(ipc)?;
+            status
+                .drain(|s: crane_ipc::StatusSample| {
+                    supervisor |= s.process() == Ok(ProcessKind::Supervisor);
+                    controller |= s.process() == Ok(ProcessKind::Controller);
+                })
+                .map_err(ipc)?;
             self.children.check_alive()?;
             if started.elapsed() > STARTUP_TIMEOUT {
                 return Err(self.startup_timeout("the supervisor's and controller's loops"));
@@ -595,16 +595,13 @@ impl Session<'_> {
                 return Ok(());
             }
         }
-        send(
-            "setpoint",
-            &self.setpoint_pub,
-            SetpointSample {
+        self.setpoint_pub
+            .send(SetpointSample {
                 seq: 0,
                 stamp_ns: monotonic_ns(),
                 target_m: self.config.control.target_m,
-            },
-        )
-        .map_err(ipc)?;
+            })
+            .map_err(ipc)?;
         if self.mode == ModeArg::Lockstep {
             // Joined is not yet running: the supervisor and the controller answer a
             // report request only from inside their loops (after their real-time
@@ -691,9 +688,7 @@ impl Session<'_> {
             }
             // A controller restarted mid-run gets the set-point from this publisher's
             // history.
-            let _ = iceoryx2::port::update_connections::UpdateConnections::update_connections(
-                &self.setpoint_pub,
-            );
+            let _ = self.setpoint_pub.update_connections();
             // cranectl only watches: it polls rather than listening to `sensor-ready`, so
             // the I/O process does not pay a wake-up of this process in every tick. Its
             // buffer holds 2 s of samples.

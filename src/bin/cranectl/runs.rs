@@ -8,6 +8,7 @@ use crate::safety::reason_text;
 use crate::trajectory::Trajectory;
 use crane_config::Config;
 use crane_control::Setpoint;
+use crane_ipc::channels;
 use crane_ipc::{
     CommandSample, RequestSample, SensorSample, SetpointSample, StatusSample, SupervisorSample,
     command_flags,
@@ -413,42 +414,42 @@ pub fn export(run: &Path, dir: &Path) -> Result<(), Failure> {
     let written = [
         write_csv(
             dir,
-            "sensor",
+            channels::SENSOR.name,
             &r.sensors,
             sensor_row,
             sensor_row(&SensorSample::default()),
         )?,
         write_csv(
             dir,
-            "command",
+            channels::COMMAND.name,
             &r.commands,
             command_row,
             command_row(&CommandSample::default()),
         )?,
         write_csv(
             dir,
-            "supervisor",
+            channels::SUPERVISOR.name,
             &r.verdicts,
             verdict_row,
             verdict_row(&SupervisorSample::default()),
         )?,
         write_csv(
             dir,
-            "setpoint",
+            channels::SETPOINT.name,
             &r.setpoints,
             setpoint_row,
             setpoint_row(&SetpointSample::default()),
         )?,
         write_csv(
             dir,
-            "request",
+            channels::REQUEST.name,
             &r.requests,
             request_row,
             request_row(&RequestSample::default()),
         )?,
         write_csv(
             dir,
-            "status",
+            channels::STATUS.name,
             &r.statuses,
             status_row,
             status_row(&StatusSample::default()),

@@ -5,8 +5,8 @@ use crate::Failure;
 use crate::cli::{ResetArgs, RigSelect};
 use crane_envelope::Check;
 use crane_ipc::{
-    ProcessKind, Reason, RequestKind, RequestSample, Rig, SupervisorSample, SupervisorState, drain,
-    send, sensor_flags,
+    ProcessKind, Reason, RequestKind, RequestSample, Rig, SupervisorSample, SupervisorState,
+    sensor_flags,
 };
 use crane_tick::monotonic_ns;
 use serde::Serialize;
@@ -25,12 +25,9 @@ pub fn request(
     kind: RequestKind,
     target: Option<ProcessKind>,
 ) -> Result<(), Failure> {
-    send(
-        "request",
-        publisher,
-        RequestSample::new(kind, target, monotonic_ns()),
-    )
-    .map_err(ipc)
+    publisher
+        .send(RequestSample::new(kind, target, monotonic_ns()))
+        .map_err(ipc)
 }
 
 /// The newest verdict waiting on `sub`, waiting up to `timeout` for one.
@@ -41,7 +38,7 @@ pub fn latest(
     let until = Instant::now() + timeout;
     loop {
         let mut newest = None;
-        drain("supervisor", sub, |v| newest = Some(v)).map_err(ipc)?;
+        sub.drain(|v| newest = Some(v)).map_err(ipc)?;
         if newest.is_some() || Instant::now() >= until {
             return Ok(newest);
         }
@@ -251,7 +248,7 @@ fn ask_supervisor(
     let until = Instant::now() + ANSWER_TIMEOUT;
     while Instant::now() < until {
         let mut answer = None;
-        drain("supervisor", sub, |v| {
+        sub.drain(|v| {
             if answer.is_none() {
                 if v.resets > baseline.resets {
                     answer = Some(ResetOutcome::Armed(v));
@@ -293,7 +290,7 @@ pub fn estop(args: &RigSelect) -> Result<(), Failure> {
     let mut resent = false;
     while Instant::now() < until {
         let mut confirmed = None;
-        drain("supervisor", &sub, |v| {
+        sub.drain(|v| {
             if v.stamp_ns > sent_ns && !v.permits_force() && v.estops > 0 {
                 confirmed = Some(v);
             }
@@ -408,7 +405,7 @@ fn wait_for_recovery(
     let mut newest = *accepted;
     while Instant::now() < deadline {
         let mut ended = None;
-        drain("supervisor", sub, |v| {
+        sub.drain(|v| {
             if ended.is_none() && v.seq >= accepted.seq {
                 newest = v;
                 if v.trips > accepted.trips || v.state() != Ok(SupervisorState::Recovering) {
