@@ -90,7 +90,7 @@ fn probe_open(gts: &Gts, args: &ProbeArgs, g: &crane_config::Gts400Config) -> Re
         ),
     }
     let interval = Duration::from_millis(args.interval_ms);
-    let shutdown = crane_tick::Shutdown::install().map_err(|e| Failure::Runtime(e.to_string()))?;
+    let shutdown = crane_tick::Shutdown::install().map_err(Failure::runtime)?;
     let mut shown = 0u64;
     while args.count.is_none_or(|n| shown < n) && !shutdown.requested() {
         let started = Instant::now();

@@ -59,7 +59,7 @@ pub fn score(
     }
     match time_optimal(config, which, distance_m, max_swing_rad) {
         Ok(t) => (Some(t.time_s), settled_s.map(|s| s / t.time_s)),
-        Err(Failure::Runtime(e) | Failure::Input(e)) => {
+        Err(e) => {
             eprintln!("warning: no time-optimal figure: {e}");
             (None, None)
         }
@@ -128,7 +128,7 @@ pub fn run(config: &Config, args: &LimitArgs) -> Result<(), Failure> {
     if args.json {
         println!(
             "{}",
-            serde_json::to_string_pretty(&report).map_err(|e| Failure::Runtime(e.to_string()))?
+            serde_json::to_string_pretty(&report).map_err(Failure::runtime)?
         );
         return Ok(());
     }

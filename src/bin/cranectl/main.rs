@@ -24,21 +24,39 @@ use cli::{Cli, Command, ConfigCommand};
 use crane_config::{Config, ConfigError};
 use std::process::ExitCode;
 
-/// Why a command failed, and so which exit code it gets.
-#[derive(Debug)]
+/// Why a command failed, and so which exit code it gets ([`Failure::exit_code`]). The
+/// typed variants keep the error they came from.
+#[derive(Debug, thiserror::Error)]
 pub enum Failure {
     /// Bad input from the user (exit code 2).
+    #[error("{0}")]
     Input(String),
     /// The command could not do its work (exit code 1).
+    #[error("{0}")]
     Runtime(String),
+    /// A configuration that cannot be read or is invalid: still the user's input
+    /// (exit code 2).
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// The rig's iceoryx2 services or ports could not be opened (exit code 1).
+    #[error(transparent)]
+    Ipc(#[from] crane_ipc::IpcError),
+    /// A port failed while in use (exit code 1).
+    #[error(transparent)]
+    Port(#[from] crane_ipc::PortError),
 }
 
-impl From<ConfigError> for Failure {
-    fn from(e: ConfigError) -> Self {
-        match e {
-            // Cannot read the named file: still the user's input.
-            ConfigError::Read { .. } => Failure::Input(e.to_string()),
-            _ => Failure::Input(e.to_string()),
+impl Failure {
+    /// A failure of the command's work, from any error (exit code 1).
+    pub fn runtime(e: impl std::fmt::Display) -> Failure {
+        Failure::Runtime(e.to_string())
+    }
+
+    /// 2 for the user's input, 1 for everything else.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            Failure::Input(_) | Failure::Config(_) => 2,
+            Failure::Runtime(_) | Failure::Ipc(_) | Failure::Port(_) => 1,
         }
     }
 }
@@ -48,13 +66,9 @@ fn main() -> ExitCode {
     crane_node::process::quiet_iceoryx2();
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
-        Err(Failure::Input(msg)) => {
-            eprintln!("error: {msg}");
-            ExitCode::from(2)
-        }
-        Err(Failure::Runtime(msg)) => {
-            eprintln!("error: {msg}");
-            ExitCode::from(1)
+        Err(failure) => {
+            eprintln!("error: {failure}");
+            ExitCode::from(failure.exit_code())
         }
     }
 }

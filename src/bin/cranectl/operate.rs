@@ -30,10 +30,6 @@ pub fn prefix(rig: &RigSelect) -> Result<String, Failure> {
     Ok(prefix)
 }
 
-fn ipc(e: impl std::fmt::Display) -> Failure {
-    Failure::Runtime(e.to_string())
-}
-
 pub fn move_to(args: &MoveArgs) -> Result<(), Failure> {
     if !args.target.is_finite() || args.target.abs() > 1.0e3 {
         return Err(Failure::Input(format!(
@@ -42,34 +38,30 @@ pub fn move_to(args: &MoveArgs) -> Result<(), Failure> {
         )));
     }
     let prefix = prefix(&args.rig)?;
-    let (rig, _) = Rig::open(&prefix, "cranectl-move").map_err(ipc)?;
-    let setpoint = rig.setpoint().map_err(ipc)?;
+    let (rig, _) = Rig::open(&prefix, "cranectl-move")?;
+    let setpoint = rig.setpoint()?;
     if setpoint.subscribers() == 0 {
         return Err(Failure::Runtime(format!(
             "no controller is running on prefix {prefix:?}: nothing would follow the set-point"
         )));
     }
-    let commands = rig.command().map_err(ipc)?.subscriber(64).map_err(ipc)?;
-    let publisher = setpoint.publisher(&rig).map_err(ipc)?;
-    publisher
-        .send(SetpointSample {
-            seq: 0,
-            stamp_ns: monotonic_ns(),
-            target_m: args.target,
-        })
-        .map_err(ipc)?;
+    let commands = rig.command()?.subscriber(64)?;
+    let publisher = setpoint.publisher(&rig)?;
+    publisher.send(SetpointSample {
+        seq: 0,
+        stamp_ns: monotonic_ns(),
+        target_m: args.target,
+    })?;
     // The sample lives in this publisher's memory: stay until the controller has taken
     // it, which its commands show.
     let until = Instant::now() + ACK_TIMEOUT;
     while Instant::now() < until {
         let mut taken = None;
-        commands
-            .drain(|c| {
-                if c.target_m == args.target {
-                    taken = Some(c.seq);
-                }
-            })
-            .map_err(ipc)?;
+        commands.drain(|c| {
+            if c.target_m == args.target {
+                taken = Some(c.seq);
+            }
+        })?;
         if let Some(seq) = taken {
             println!(
                 "target {} m taken by the controller on prefix {prefix} at tick {seq}",
@@ -134,33 +126,27 @@ struct CommandView {
 
 pub fn status(args: &StatusArgs) -> Result<(), Failure> {
     let prefix = prefix(&args.rig)?;
-    let (rig, _) = Rig::open(&prefix, "cranectl-status").map_err(ipc)?;
-    let sensor_sub = rig.sensor().map_err(ipc)?.observer(4).map_err(ipc)?;
-    let command_sub = rig.command().map_err(ipc)?.observer(4).map_err(ipc)?;
-    let verdict_sub = rig.supervisor().map_err(ipc)?.observer(4).map_err(ipc)?;
-    let status_sub = rig.status().map_err(ipc)?.observer(64).map_err(ipc)?;
-    let request_pub = rig
-        .request()
-        .map_err(ipc)?
-        .observer_publisher(&rig)
-        .map_err(ipc)?;
-    request_pub
-        .send(crane_ipc::RequestSample::new(
-            RequestKind::Report,
-            None,
-            monotonic_ns(),
-        ))
-        .map_err(ipc)?;
+    let (rig, _) = Rig::open(&prefix, "cranectl-status")?;
+    let sensor_sub = rig.sensor()?.observer(4)?;
+    let command_sub = rig.command()?.observer(4)?;
+    let verdict_sub = rig.supervisor()?.observer(4)?;
+    let status_sub = rig.status()?.observer(64)?;
+    let request_pub = rig.request()?.observer_publisher(&rig)?;
+    request_pub.send(crane_ipc::RequestSample::new(
+        RequestKind::Report,
+        None,
+        monotonic_ns(),
+    ))?;
     let mut last_sensor: Option<SensorSample> = None;
     let mut last_command: Option<CommandSample> = None;
     let mut last_verdict: Option<crane_ipc::SupervisorSample> = None;
     let mut answers: Vec<StatusSample> = Vec::new();
     let until = Instant::now() + LISTEN;
     while Instant::now() < until {
-        sensor_sub.drain(|s| last_sensor = Some(s)).map_err(ipc)?;
-        command_sub.drain(|c| last_command = Some(c)).map_err(ipc)?;
-        verdict_sub.drain(|v| last_verdict = Some(v)).map_err(ipc)?;
-        status_sub.drain(|s| answers.push(s)).map_err(ipc)?;
+        sensor_sub.drain(|s| last_sensor = Some(s))?;
+        command_sub.drain(|c| last_command = Some(c))?;
+        verdict_sub.drain(|v| last_verdict = Some(v))?;
+        status_sub.drain(|s| answers.push(s))?;
         std::thread::sleep(Duration::from_millis(5));
     }
     let processes = rig
@@ -215,7 +201,7 @@ pub fn status(args: &StatusArgs) -> Result<(), Failure> {
     if args.json {
         println!(
             "{}",
-            serde_json::to_string_pretty(&status).map_err(|e| Failure::Runtime(e.to_string()))?
+            serde_json::to_string_pretty(&status).map_err(Failure::runtime)?
         );
     } else {
         print!("{}", status_text(&status));

@@ -151,7 +151,7 @@ pub fn run(config: &Config, args: &RigArgs) -> Result<(), Failure> {
     if args.json {
         emit(&format!(
             "{}\n",
-            serde_json::to_string_pretty(&outcome).map_err(|e| Failure::Runtime(e.to_string()))?
+            serde_json::to_string_pretty(&outcome).map_err(Failure::runtime)?
         ));
     } else {
         let config = effective(config, args)?;
@@ -231,7 +231,7 @@ pub fn bench(config: &Config, args: &RigArgs) -> Result<(), Failure> {
     if args.json {
         emit(&format!(
             "{}\n",
-            serde_json::to_string_pretty(&bench).map_err(|e| Failure::Runtime(e.to_string()))?
+            serde_json::to_string_pretty(&bench).map_err(Failure::runtime)?
         ));
     } else {
         emit(&format!(
@@ -256,10 +256,6 @@ fn effective(config: &Config, args: &RigArgs) -> Result<Config, Failure> {
     moves::apply_layers(config, layers)
 }
 
-fn ipc(e: impl std::fmt::Display) -> Failure {
-    Failure::Runtime(e.to_string())
-}
-
 /// Start the processes, make the move, stop them in order, and score it.
 pub fn execute(config: &Config, args: &RigArgs, mode: ModeArg) -> Result<RigOutcome, Failure> {
     moves::check_duration(args.run.duration)?;
@@ -277,31 +273,25 @@ pub fn execute(config: &Config, args: &RigArgs, mode: ModeArg) -> Result<RigOutc
     let bin_dir = bin_dir(args.bin_dir.as_deref())?;
     let trajectory = Trajectory::create(args.csv.as_deref())?;
 
-    let rig = Rig::open(&prefix, "cranectl-run").map_err(ipc)?.0;
-    let sensor = rig.sensor().map_err(ipc)?;
+    let rig = Rig::open(&prefix, "cranectl-run")?.0;
+    let sensor = rig.sensor()?;
     if sensor.publishers() > 0 {
         return Err(Failure::Runtime(format!(
             "a rig is already running on prefix {prefix:?} ({}); stop it, or pass --prefix",
             describe(&rig.alive_processes())
         )));
     }
-    let sensor_sub = sensor
-        .subscriber(crane_ipc::channels::TICK_BUFFER)
-        .map_err(ipc)?;
-    let command = rig.command().map_err(ipc)?;
-    let command_sub = command
-        .subscriber(crane_ipc::channels::TICK_BUFFER)
-        .map_err(ipc)?;
-    let setpoint = rig.setpoint().map_err(ipc)?;
-    let setpoint_pub = setpoint.publisher(&rig).map_err(ipc)?;
-    let requests = rig.request().map_err(ipc)?;
-    let request_pub = requests.publisher(&rig).map_err(ipc)?;
-    let verdict = rig.supervisor().map_err(ipc)?;
-    let verdict_sub = verdict
-        .subscriber(crane_ipc::channels::TICK_BUFFER)
-        .map_err(ipc)?;
+    let sensor_sub = sensor.subscriber(crane_ipc::channels::TICK_BUFFER)?;
+    let command = rig.command()?;
+    let command_sub = command.subscriber(crane_ipc::channels::TICK_BUFFER)?;
+    let setpoint = rig.setpoint()?;
+    let setpoint_pub = setpoint.publisher(&rig)?;
+    let requests = rig.request()?;
+    let request_pub = requests.publisher(&rig)?;
+    let verdict = rig.supervisor()?;
+    let verdict_sub = verdict.subscriber(crane_ipc::channels::TICK_BUFFER)?;
     // SIGINT, SIGTERM and SIGHUP from here on stop the rig in order, not cranectl alone.
-    let shutdown = Shutdown::install().map_err(ipc)?;
+    let shutdown = Shutdown::install().map_err(Failure::runtime)?;
 
     let config_file = TempConfig::write(&config, &prefix)?;
     // Scored on the board's readings (there is no truth), else on the simulator's truth.
@@ -399,18 +389,16 @@ impl Monitor {
     fn poll(&mut self) -> Result<(), Failure> {
         let sensors = &mut self.sensors;
         sensors.clear();
-        self.sensor.drain(|s| sensors.push(s)).map_err(ipc)?;
+        self.sensor.drain(|s| sensors.push(s))?;
         let score = &mut self.score;
-        self.command.drain(|c| score.command(c)).map_err(ipc)?;
+        self.command.drain(|c| score.command(c))?;
         for s in self.sensors.drain(..) {
             self.missed_in_a_row = s.missed_in_a_row;
             self.score.sensor(s, &mut self.trajectory);
             self.last_progress = Instant::now();
         }
         let score = &mut self.score;
-        self.verdict
-            .drain(|v| score.last_verdict = Some(v))
-            .map_err(ipc)?;
+        self.verdict.drain(|v| score.last_verdict = Some(v))?;
         Ok(())
     }
 }
@@ -466,12 +454,7 @@ impl Session<'_> {
     /// Lockstep: wait until the supervisor and the controller answer a report request,
     /// that is, until both are in their loops.
     fn wait_for_loops(&mut self) -> Result<(), Failure> {
-        let status = self
-            ._rig
-            .status()
-            .map_err(ipc)?
-            .subscriber(16)
-            .map_err(ipc)?;
+        let status = self._rig.status()?.subscriber(16)?;
         let started = Instant::now();
         let (mut supervisor, mut controller) = (false, false);
         while !(supervisor && controller) {
@@ -480,12 +463,10 @@ impl Session<'_> {
             }
             request(&self.request_pub, RequestKind::Report, None)?;
             std::thread::sleep(Duration::from_millis(10));
-            status
-                .drain(|s: crane_ipc::StatusSample| {
-                    supervisor |= s.process() == Ok(ProcessKind::Supervisor);
-                    controller |= s.process() == Ok(ProcessKind::Controller);
-                })
-                .map_err(ipc)?;
+            status.drain(|s: crane_ipc::StatusSample| {
+                supervisor |= s.process() == Ok(ProcessKind::Supervisor);
+                controller |= s.process() == Ok(ProcessKind::Controller);
+            })?;
             self.children.check_alive()?;
             if started.elapsed() > STARTUP_TIMEOUT {
                 return Err(self.startup_timeout("the supervisor's and controller's loops"));
@@ -595,13 +576,11 @@ impl Session<'_> {
                 return Ok(());
             }
         }
-        self.setpoint_pub
-            .send(SetpointSample {
-                seq: 0,
-                stamp_ns: monotonic_ns(),
-                target_m: self.config.control.target_m,
-            })
-            .map_err(ipc)?;
+        self.setpoint_pub.send(SetpointSample {
+            seq: 0,
+            stamp_ns: monotonic_ns(),
+            target_m: self.config.control.target_m,
+        })?;
         if self.mode == ModeArg::Lockstep {
             // Joined is not yet running: the supervisor and the controller answer a
             // report request only from inside their loops (after their real-time
@@ -951,9 +930,11 @@ impl Session<'_> {
                     .collect::<Vec<_>>()
                     .join("\n  ")
             };
-            return Err(match failure {
-                Failure::Input(m) => Failure::Input(with(m)),
-                Failure::Runtime(m) => Failure::Runtime(with(m)),
+            let message = with(failure.to_string());
+            return Err(if failure.exit_code() == 2 {
+                Failure::Input(message)
+            } else {
+                Failure::Runtime(message)
             });
         }
         let Monitor {

@@ -731,8 +731,7 @@ pub fn report(run: &Path, plot: Option<&Path>, json: bool) -> Result<(), Failure
     if json {
         println!(
             "{}",
-            serde_json::to_string_pretty(&report_json(&rep)?)
-                .map_err(|e| Failure::Runtime(e.to_string()))?
+            serde_json::to_string_pretty(&report_json(&rep)?).map_err(Failure::runtime)?
         );
         return Ok(());
     }
@@ -922,9 +921,7 @@ fn plots(r: &Run, l: &Lifetime, lives: usize, dir: &Path) -> Result<crane_plot::
     )))
     .with_size(1000, 1200);
     let stem = dir.join(format!("run-{}{suffix}", r.file.header.run_id));
-    figure
-        .write(&stem)
-        .map_err(|e| Failure::Runtime(e.to_string()))
+    figure.write(&stem).map_err(Failure::runtime)
 }
 
 /// Why `replay` has nothing to compare (exit code 2: the record cannot be replayed).
@@ -1086,7 +1083,7 @@ pub fn replay(run: &Path, overrides: Option<&Path>, json: bool) -> Result<(), Fa
     if json {
         println!(
             "{}",
-            serde_json::to_string_pretty(&outcome).map_err(|e| Failure::Runtime(e.to_string()))?
+            serde_json::to_string_pretty(&outcome).map_err(Failure::runtime)?
         );
     }
     match first {

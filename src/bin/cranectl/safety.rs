@@ -15,19 +15,14 @@ use std::time::{Duration, Instant};
 /// How long to wait for the supervisor's first verdict, and for its answer.
 const ANSWER_TIMEOUT: Duration = Duration::from_secs(2);
 
-fn ipc(e: impl std::fmt::Display) -> Failure {
-    Failure::Runtime(e.to_string())
-}
-
 /// Publish one operator request.
 pub fn request(
     publisher: &crane_ipc::Pub<RequestSample>,
     kind: RequestKind,
     target: Option<ProcessKind>,
 ) -> Result<(), Failure> {
-    publisher
-        .send(RequestSample::new(kind, target, monotonic_ns()))
-        .map_err(ipc)
+    publisher.send(RequestSample::new(kind, target, monotonic_ns()))?;
+    Ok(())
 }
 
 /// The newest verdict waiting on `sub`, waiting up to `timeout` for one.
@@ -38,7 +33,7 @@ pub fn latest(
     let until = Instant::now() + timeout;
     loop {
         let mut newest = None;
-        sub.drain(|v| newest = Some(v)).map_err(ipc)?;
+        sub.drain(|v| newest = Some(v))?;
         if newest.is_some() || Instant::now() >= until {
             return Ok(newest);
         }
@@ -256,8 +251,7 @@ fn ask_supervisor(
                     answer = Some(ResetOutcome::Refused(v));
                 }
             }
-        })
-        .map_err(ipc)?;
+        })?;
         if let Some(a) = answer {
             return Ok(a);
         }
@@ -271,15 +265,15 @@ fn ask_supervisor(
 
 fn open(rig: &RigSelect, name: &str) -> Result<(String, Rig), Failure> {
     let prefix = crate::operate::prefix(rig)?;
-    let (rig, _) = Rig::open(&prefix, name).map_err(ipc)?;
+    let (rig, _) = Rig::open(&prefix, name)?;
     Ok((prefix, rig))
 }
 
 /// `cranectl estop`: trip the supervisor at once, then confirm.
 pub fn estop(args: &RigSelect) -> Result<(), Failure> {
     let (prefix, rig) = open(args, "cranectl-estop")?;
-    let sub = rig.supervisor().map_err(ipc)?.subscriber(64).map_err(ipc)?;
-    let request_pub = rig.request().map_err(ipc)?.publisher(&rig).map_err(ipc)?;
+    let sub = rig.supervisor()?.subscriber(64)?;
+    let request_pub = rig.request()?.publisher(&rig)?;
     let sent_ns = monotonic_ns();
     request(
         &request_pub,
@@ -294,8 +288,7 @@ pub fn estop(args: &RigSelect) -> Result<(), Failure> {
             if v.stamp_ns > sent_ns && !v.permits_force() && v.estops > 0 {
                 confirmed = Some(v);
             }
-        })
-        .map_err(ipc)?;
+        })?;
         if let Some(v) = confirmed {
             println!(
                 "e-stop: the supervisor on prefix {prefix} is TRIPPED at tick {} ({}); the I/O \
@@ -331,8 +324,8 @@ const RETRY_INTERVAL: Duration = Duration::from_millis(100);
 /// a supervised recovery; otherwise say why not. `--wait` waits until armed.
 pub fn reset(args: &ResetArgs) -> Result<(), Failure> {
     let (prefix, rig) = open(&args.rig, "cranectl-reset")?;
-    let sub = rig.supervisor().map_err(ipc)?.subscriber(64).map_err(ipc)?;
-    let request_pub = rig.request().map_err(ipc)?.publisher(&rig).map_err(ipc)?;
+    let sub = rig.supervisor()?.subscriber(64)?;
+    let request_pub = rig.request()?.publisher(&rig)?;
     let Some(mut baseline) = latest(&sub, ANSWER_TIMEOUT)? else {
         return Err(Failure::Runtime(format!(
             "no supervisor verdict on prefix {prefix:?} within {} s: is crane-supervisor \
@@ -412,8 +405,7 @@ fn wait_for_recovery(
                     ended = Some(v);
                 }
             }
-        })
-        .map_err(ipc)?;
+        })?;
         match ended {
             Some(v) if v.state() == Ok(SupervisorState::Armed) => {
                 println!(
