@@ -68,6 +68,7 @@ pub use clock::{monotonic_ns, sleep_until_ns};
 pub use realtime::{
     MAX_PREFAULT_STACK_BYTES, PM_QOS_DEVICE, PM_QOS_TARGET_US, RealtimeConfig, RealtimeError,
     RealtimeGrant, RealtimeGuard, RealtimeStep, SchedPolicy, current_policy, enter_realtime,
+    format_cpu_list, parse_cpu_list,
 };
 pub use shutdown::{Shutdown, ShutdownError};
 pub use stats::{

@@ -375,52 +375,66 @@ fn pm_qos_refusal(errno: Errno) -> String {
     format!("PM QoS request on {PM_QOS_DEVICE} refused: {e} ({why})")
 }
 
-/// Parses a kernel CPU list such as `0-3,5,7-8` (as in `/sys/devices/system/cpu/online`).
-fn parse_cpu_list(s: &str) -> Option<Vec<usize>> {
-    let mut cpus = Vec::new();
-    for part in s.trim().split(',').filter(|p| !p.is_empty()) {
+/// Parses a kernel CPU list such as `0-3,5,7-8` (as in `/sys/devices/system/cpu/online`
+/// or `isolated`; empty: no CPU), sorted and without repeats; the error names what is
+/// wrong.
+pub fn parse_cpu_list(list: &str) -> Result<Vec<usize>, String> {
+    let mut cpus = std::collections::BTreeSet::new();
+    for part in list
+        .trim()
+        .split(',')
+        .map(str::trim)
+        .filter(|p| !p.is_empty())
+    {
+        let num = |s: &str| {
+            s.trim()
+                .parse::<usize>()
+                .map_err(|_| format!("bad CPU list {list:?}"))
+        };
         match part.split_once('-') {
             Some((a, b)) => {
-                let (a, b): (usize, usize) = (a.trim().parse().ok()?, b.trim().parse().ok()?);
+                let (a, b) = (num(a)?, num(b)?);
                 if a > b {
-                    return None;
+                    return Err(format!("bad CPU range {part:?}"));
                 }
                 cpus.extend(a..=b);
             }
-            None => cpus.push(part.trim().parse().ok()?),
+            None => {
+                cpus.insert(num(part)?);
+            }
         }
     }
-    Some(cpus)
+    Ok(cpus.into_iter().collect())
 }
 
-/// Formats CPUs as a kernel CPU list (`0-3,5`).
-fn format_cpu_list(cpus: &[usize]) -> String {
-    let mut out = String::new();
-    let mut i = 0;
-    while i < cpus.len() {
-        let start = cpus[i];
+/// Formats CPUs as a kernel CPU list (`0-3,5`), in order, or `none`.
+pub fn format_cpu_list(cpus: &[usize]) -> String {
+    let set: std::collections::BTreeSet<usize> = cpus.iter().copied().collect();
+    let mut parts = Vec::new();
+    let mut iter = set.into_iter().peekable();
+    while let Some(start) = iter.next() {
         let mut end = start;
-        while i + 1 < cpus.len() && cpus[i + 1] == end + 1 {
-            i += 1;
-            end = cpus[i];
+        while iter.peek() == Some(&(end + 1)) {
+            end += 1;
+            iter.next();
         }
-        if !out.is_empty() {
-            out.push(',');
-        }
-        if end == start {
-            out.push_str(&start.to_string());
+        parts.push(if start == end {
+            start.to_string()
         } else {
-            out.push_str(&format!("{start}-{end}"));
-        }
-        i += 1;
+            format!("{start}-{end}")
+        });
     }
-    out
+    if parts.is_empty() {
+        "none".to_string()
+    } else {
+        parts.join(",")
+    }
 }
 
 fn online_cpus() -> Vec<usize> {
     std::fs::read_to_string(ONLINE_CPUS_FILE)
         .ok()
-        .and_then(|s| parse_cpu_list(&s))
+        .and_then(|s| parse_cpu_list(&s).ok())
         .unwrap_or_else(|| {
             let n = std::thread::available_parallelism().map_or(1, |n| n.get());
             (0..n).collect()
@@ -759,10 +773,14 @@ mod tests {
 
     #[test]
     fn cpu_lists() {
-        assert_eq!(parse_cpu_list("0-1\n"), Some(vec![0, 1]));
-        assert_eq!(parse_cpu_list("0,2-4,7"), Some(vec![0, 2, 3, 4, 7]));
-        assert_eq!(parse_cpu_list("3-1"), None);
-        assert_eq!(parse_cpu_list("x"), None);
+        assert_eq!(parse_cpu_list("0-1\n"), Ok(vec![0, 1]));
+        assert_eq!(parse_cpu_list("0,2-4,7"), Ok(vec![0, 2, 3, 4, 7]));
+        assert_eq!(parse_cpu_list(""), Ok(vec![]));
+        assert_eq!(parse_cpu_list("2-4,1"), Ok(vec![1, 2, 3, 4]));
+        assert!(parse_cpu_list("3-1").is_err());
+        assert!(parse_cpu_list("x").is_err());
+        assert_eq!(format_cpu_list(&[]), "none");
+        assert_eq!(format_cpu_list(&[4, 2, 3, 7]), "2-4,7");
         assert_eq!(format_cpu_list(&[0, 2, 3, 4, 7]), "0,2-4,7");
         assert_eq!(format_cpu_list(&[0, 1]), "0-1");
         assert!(online_cpus().contains(&0));
