@@ -153,6 +153,19 @@ fn format_invalid(source_name: &str, problems: &[FieldError]) -> String {
         .join("\n")
 }
 
+/// The environment variable that names the configuration file when no `--config` is
+/// given ([`Config::load_or_default`]).
+pub const CONFIG_ENV: &str = "CRANE_CONFIG";
+
+/// The layer that sets `runtime.service_prefix` (what a `--prefix` flag means).
+pub fn prefix_layer(prefix: &str) -> toml::Table {
+    let mut runtime = toml::Table::new();
+    runtime.insert("service_prefix".into(), prefix.into());
+    let mut layer = toml::Table::new();
+    layer.insert("runtime".into(), toml::Value::Table(runtime));
+    layer
+}
+
 impl Config {
     /// The built-in default (the simulated rig).
     pub fn default_sim() -> Config {
@@ -172,6 +185,25 @@ impl Config {
             error,
         })?;
         Config::from_toml_bytes(&bytes, &source_name)
+    }
+
+    /// The configuration a command runs with: the file `path` (a `--config` flag), else
+    /// the file named by the environment variable [`CONFIG_ENV`] (the installed rig's
+    /// `/etc/crane/crane.toml`, docs/operations.md), else the built-in default.
+    pub fn load_or_default(path: Option<&Path>) -> Result<Config, ConfigError> {
+        let from_env = std::env::var_os(CONFIG_ENV)
+            .filter(|p| !p.is_empty())
+            .map(std::path::PathBuf::from);
+        match path.or(from_env.as_deref()) {
+            Some(p) => Config::load(p),
+            None => Ok(Config::default_sim()),
+        }
+    }
+
+    /// The same configuration on the rig `prefix` (a `--prefix` flag), checked as the
+    /// file's `runtime.service_prefix` would be.
+    pub fn with_service_prefix(&self, prefix: &str) -> Result<Config, ConfigError> {
+        self.with_overrides(prefix_layer(prefix), "--prefix")
     }
 
     /// As [`Config::from_toml_str`], for the bytes of a file: bytes that are not UTF-8

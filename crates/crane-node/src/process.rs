@@ -55,27 +55,19 @@ pub fn quiet_iceoryx2() {
     iceoryx2::prelude::set_log_level(iceoryx2::prelude::LogLevel::Error);
 }
 
-/// The configuration named by the flags, with `--prefix` laid over it (checked like
-/// the file: an error names the flag, the value and the allowed form).
+/// The configuration named by the flags (`--config`, else `CRANE_CONFIG`, else the
+/// built-in one), with `--prefix` laid over it (checked like the file: an error names
+/// the flag, the value and the allowed form).
 pub fn load_config(args: &CommonArgs) -> Result<Config, String> {
-    let config = match &args.config {
-        Some(p) => Config::load(p).map_err(|e| e.to_string())?,
-        None => Config::default_sim(),
-    };
+    let config = Config::load_or_default(args.config.as_deref()).map_err(|e| e.to_string())?;
     if let Some(path) = &config.runtime.iceoryx2_config {
         crane_ipc::use_iceoryx2_config(path).map_err(|e| e.to_string())?;
     }
     match &args.prefix {
         None => Ok(config),
-        Some(prefix) => {
-            let mut runtime = toml::Table::new();
-            runtime.insert("service_prefix".into(), prefix.clone().into());
-            let mut layer = toml::Table::new();
-            layer.insert("runtime".into(), toml::Value::Table(runtime));
-            config
-                .with_overrides(layer, "--prefix")
-                .map_err(|e| e.to_string())
-        }
+        Some(prefix) => config
+            .with_service_prefix(prefix)
+            .map_err(|e| e.to_string()),
     }
 }
 

@@ -77,13 +77,7 @@ fn main() -> ExitCode {
 /// `/etc/crane/crane.toml`, docs/operations.md), else the built-in one; with its iceoryx2
 /// configuration in use from here on.
 fn load(path: Option<&std::path::Path>) -> Result<Config, Failure> {
-    let from_env = std::env::var_os("CRANE_CONFIG")
-        .filter(|p| !p.is_empty())
-        .map(std::path::PathBuf::from);
-    let config = match path.or(from_env.as_deref()) {
-        Some(p) => Config::load(p)?,
-        None => Config::default_sim(),
-    };
+    let config = Config::load_or_default(path)?;
     if let Some(iceoryx2) = &config.runtime.iceoryx2_config {
         crane_ipc::use_iceoryx2_config(iceoryx2).map_err(|e| Failure::Input(e.to_string()))?;
     }

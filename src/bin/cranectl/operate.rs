@@ -2,7 +2,6 @@
 
 use crate::Failure;
 use crate::cli::{MoveArgs, RigSelect, StatusArgs};
-use crane_config::Config;
 use crane_ipc::{
     CommandSample, RequestKind, Rig, SensorSample, SetpointSample, StatusSample, policy,
 };
@@ -22,11 +21,7 @@ pub fn prefix(rig: &RigSelect) -> Result<String, Failure> {
         .clone()
         .unwrap_or_else(|| config.runtime.service_prefix.clone());
     // Checked as the configuration checks it.
-    let mut runtime = toml::Table::new();
-    runtime.insert("service_prefix".into(), prefix.clone().into());
-    let mut layer = toml::Table::new();
-    layer.insert("runtime".into(), toml::Value::Table(runtime));
-    let _: Config = config.with_overrides(layer, "--prefix")?;
+    config.with_service_prefix(&prefix)?;
     Ok(prefix)
 }
 

@@ -247,11 +247,7 @@ pub fn bench(config: &Config, args: &RigArgs) -> Result<(), Failure> {
 fn effective(config: &Config, args: &RigArgs) -> Result<Config, Failure> {
     let mut layers = moves::overrides(args.controller, args.run.target, None);
     if let Some(prefix) = &args.prefix {
-        let mut runtime = toml::Table::new();
-        runtime.insert("service_prefix".into(), prefix.clone().into());
-        let mut t = toml::Table::new();
-        t.insert("runtime".into(), toml::Value::Table(runtime));
-        layers.push(("--prefix", t));
+        layers.push(("--prefix", crane_config::prefix_layer(prefix)));
     }
     moves::apply_layers(config, layers)
 }
