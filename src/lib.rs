@@ -1,4 +1,4 @@
-//! crane-rt: binaries (`cranectl`, later the rig processes) and system tests.
+//! crane-rt: the binaries (`cranectl` and the rig processes) and the system tests.
 //!
 //! The binaries live in `src/bin/`; the logic they run lives in the crates under
 //! `crates/`. System tests that start the binaries are in `tests/`.

@@ -1,4 +1,4 @@
-//! The safety envelope the supervisor checks on every tick (issue 5, part 1), pure: it
+//! The safety envelope the supervisor checks on every tick, pure: it
 //! knows nothing of channels, threads or files. The supervisor process feeds it one
 //! [`Observation`] per sensor sample and publishes the [`Verdict`].
 //!
