@@ -1,6 +1,6 @@
 //! The errors of writing and reading run files.
 
-use crate::format::{GapRecord, MAGIC};
+use crate::gap::GapRecord;
 
 /// What stopped the reading of the records before the end of the file.
 ///
@@ -126,10 +126,12 @@ pub enum RunFileError {
     #[error("I/O error on the run file: {0}")]
     Io(#[from] std::io::Error),
     /// The file does not start with `MAGIC`.
-    #[error("not a crane-rt run file: it starts with {}, expected {} (\"CRANERUN\")", hex(.found), hex(&MAGIC))]
+    #[error("not a crane-rt run file: it starts with {}, expected {} (\"CRANERUN\")", hex(.found), hex(.expected))]
     BadMagic {
         /// The first bytes of the file (up to 8).
         found: Vec<u8>,
+        /// What a run file starts with, `MAGIC`.
+        expected: [u8; 8],
     },
     /// The preamble declares a format version this build does not read.
     #[error(

@@ -3,6 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::RunFileError;
+use crate::gap::GapRecord;
 
 /// The first 8 bytes of every run file.
 pub const MAGIC: [u8; 8] = *b"CRANERUN";
@@ -18,8 +19,6 @@ pub const END_CHANNEL: u16 = 0xFFF1;
 pub const FRAME_SYNC: u32 = 0x4D52_4346;
 /// Bytes of a frame besides its payload: sync, channel, reserved, length, checksum.
 pub const FRAME_OVERHEAD: usize = 16;
-/// Bytes of the payload of a gap record.
-pub const GAP_RECORD_LEN: usize = 24;
 /// Bytes of the preamble besides the header JSON: magic, version, length, checksum.
 pub const PREAMBLE_FIXED_LEN: usize = 20;
 
@@ -108,59 +107,6 @@ impl Header {
     /// The declared channel with this id.
     pub fn channel(&self, id: u16) -> Option<&ChannelInfo> {
         self.channels.iter().find(|c| c.id == id)
-    }
-}
-
-/// Samples `from_seq..=to_seq` of `channel` were lost (not recorded).
-///
-/// Encoded as: u16 channel, 6 zero bytes, u64 `from_seq`, u64 `to_seq`, little-endian:
-/// `GAP_RECORD_LEN` (24) bytes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct GapRecord {
-    /// The channel that lost samples; declared in the header.
-    pub channel: u16,
-    /// Sequence number of the first lost sample.
-    pub from_seq: u64,
-    /// Sequence number of the last lost sample (inclusive; `>= from_seq`).
-    pub to_seq: u64,
-}
-
-impl GapRecord {
-    /// Number of samples lost, `to_seq - from_seq + 1` (saturating).
-    pub fn lost(&self) -> u64 {
-        self.to_seq.saturating_sub(self.from_seq).saturating_add(1)
-    }
-
-    /// The 24-byte payload.
-    pub fn to_bytes(&self) -> [u8; GAP_RECORD_LEN] {
-        let mut b = [0u8; GAP_RECORD_LEN];
-        b[0..2].copy_from_slice(&self.channel.to_le_bytes());
-        b[8..16].copy_from_slice(&self.from_seq.to_le_bytes());
-        b[16..24].copy_from_slice(&self.to_seq.to_le_bytes());
-        b
-    }
-
-    /// Decodes a 24-byte payload; `Err` says what is wrong (non-zero padding, or a range
-    /// that runs backwards).
-    pub fn from_bytes(b: &[u8; GAP_RECORD_LEN]) -> Result<Self, String> {
-        if b[2..8].iter().any(|&x| x != 0) {
-            return Err(format!(
-                "gap record padding is {:02x?}, expected six zero bytes",
-                &b[2..8]
-            ));
-        }
-        let gap = GapRecord {
-            channel: u16::from_le_bytes([b[0], b[1]]),
-            from_seq: u64::from_le_bytes(b[8..16].try_into().expect("8 bytes")),
-            to_seq: u64::from_le_bytes(b[16..24].try_into().expect("8 bytes")),
-        };
-        if gap.from_seq > gap.to_seq {
-            return Err(format!(
-                "gap record for channel {} runs backwards: from sample {} to {}",
-                gap.channel, gap.from_seq, gap.to_seq
-            ));
-        }
-        Ok(gap)
     }
 }
 

@@ -69,14 +69,16 @@
 
 mod error;
 mod format;
+mod gap;
 mod read;
 mod write;
 
 pub use error::{ImplausibleGap, ReadProblem, RunFileError};
 pub use format::{
     ChannelInfo, END_CHANNEL, FORMAT_VERSION, FRAME_OVERHEAD, FRAME_SYNC, Footer, GAP_CHANNEL,
-    GAP_RECORD_LEN, GapRecord, Header, MAGIC, PREAMBLE_FIXED_LEN, RESERVED_CHANNELS, encode_footer,
-    encode_frame, encode_gap, encode_preamble, frame_len,
+    Header, MAGIC, PREAMBLE_FIXED_LEN, RESERVED_CHANNELS, encode_footer, encode_frame, encode_gap,
+    encode_preamble, frame_len,
 };
+pub use gap::{GAP_RECORD_LEN, GapRecord};
 pub use read::{Frame, Frames, Gap, GapBounds, Record, RunFile, Sequenced, read, read_preamble};
 pub use write::Writer;

@@ -5,8 +5,9 @@ use std::collections::BTreeMap;
 use crate::error::{ImplausibleGap, ReadProblem, RunFileError};
 use crate::format::{
     ChannelInfo, END_CHANNEL, FORMAT_VERSION, FRAME_OVERHEAD, FRAME_SYNC, Footer, GAP_CHANNEL,
-    GAP_RECORD_LEN, GapRecord, Header, MAGIC, PREAMBLE_FIXED_LEN, RESERVED_CHANNELS,
+    Header, MAGIC, PREAMBLE_FIXED_LEN, RESERVED_CHANNELS,
 };
+use crate::gap::{GAP_RECORD_LEN, GapRecord};
 
 /// One record read back.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -216,6 +217,7 @@ pub fn read_preamble(bytes: &[u8]) -> Result<(Header, usize), RunFileError> {
     if bytes[..magic_len] != MAGIC[..magic_len] {
         return Err(RunFileError::BadMagic {
             found: bytes[..magic_len].to_vec(),
+            expected: MAGIC,
         });
     }
     if bytes.len() < 12 {

@@ -4,9 +4,10 @@ use std::io::Write;
 
 use crate::error::RunFileError;
 use crate::format::{
-    ChannelInfo, Footer, GAP_RECORD_LEN, GapRecord, Header, encode_footer, encode_frame,
-    encode_gap, encode_preamble, frame_len,
+    ChannelInfo, Footer, Header, encode_footer, encode_frame, encode_gap, encode_preamble,
+    frame_len,
 };
+use crate::gap::{GAP_RECORD_LEN, GapRecord};
 
 /// A writer over any `std::io::Write`, for callers that do not batch by hand.
 ///
