@@ -197,8 +197,8 @@ pub struct RuntimeConfig {
     pub lockstep_timeout_ms: u32,
     /// How the controller wakes for a new sensor sample.
     pub controller_wake: WakeMode,
-    /// The I/O process `cranectl run` starts: `crane-sim` or `crane-gts400`.
-    pub io_process: String,
+    /// The I/O process `cranectl run` starts.
+    pub io_process: IoProcess,
     /// Poll mode: the controller reads the sensor channel this long after each tick
     /// deadline, microseconds, `0..=900`.
     pub poll_offset_us: u32,
@@ -232,6 +232,32 @@ impl WakeMode {
             WakeMode::Event => "event",
             WakeMode::Poll => "poll",
         }
+    }
+}
+
+/// Which I/O process drives the rig (`runtime.io_process`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum IoProcess {
+    /// `crane-sim`: the simulated plant.
+    Simulator,
+    /// `crane-gts400`: the GTS-400 board.
+    Gts400,
+}
+
+impl IoProcess {
+    /// The binary's name, as the config names it.
+    pub fn binary(self) -> &'static str {
+        match self {
+            IoProcess::Simulator => "crane-sim",
+            IoProcess::Gts400 => "crane-gts400",
+        }
+    }
+
+    /// The I/O process a config name means.
+    pub fn from_binary(name: &str) -> Option<IoProcess> {
+        [IoProcess::Simulator, IoProcess::Gts400]
+            .into_iter()
+            .find(|p| p.binary() == name)
     }
 }
 
@@ -601,15 +627,16 @@ impl Checker {
                 WakeMode::Event
             }
         };
-        if !matches!(r.io_process.as_str(), "crane-sim" | "crane-gts400") {
+        let io_process = IoProcess::from_binary(&r.io_process).unwrap_or_else(|| {
             self.other(
                 "runtime.io_process",
                 string(&r.io_process),
                 "\"crane-sim\" or \"crane-gts400\"",
             );
-        }
+            IoProcess::Simulator
+        });
         RuntimeConfig {
-            io_process: r.io_process.clone(),
+            io_process,
             service_prefix: r.service_prefix.clone(),
             staleness_ticks: self.int("runtime.staleness_ticks", r.staleness_ticks, 1, 1000) as u32,
             verdict_staleness_ticks: self.int(

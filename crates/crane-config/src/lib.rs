@@ -47,8 +47,9 @@ mod layer;
 pub mod raw;
 
 pub use checked::{
-    Config, ControlConfig, ControllerKind, Faults, Gts400Config, LoggerConfig, MetricsConfig,
-    PlantConfig, ProcessRealtime, RuntimeConfig, SimulationConfig, SupervisorConfig, WakeMode,
+    Config, ControlConfig, ControllerKind, Faults, Gts400Config, IoProcess, LoggerConfig,
+    MetricsConfig, PlantConfig, ProcessRealtime, RuntimeConfig, SimulationConfig, SupervisorConfig,
+    WakeMode,
 };
 
 use std::fmt;

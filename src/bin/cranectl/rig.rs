@@ -256,7 +256,7 @@ fn effective(config: &Config, args: &RigArgs) -> Result<Config, Failure> {
 pub fn execute(config: &Config, args: &RigArgs, mode: ModeArg) -> Result<RigOutcome, Failure> {
     moves::check_duration(args.run.duration)?;
     let config = effective(config, args)?;
-    let board = config.runtime.io_process == "crane-gts400";
+    let board = config.runtime.io_process == crane_config::IoProcess::Gts400;
     if board && mode == ModeArg::Lockstep {
         return Err(Failure::Input(
             "--mode lockstep needs the simulator: runtime.io_process = \"crane-gts400\" runs on \
