@@ -44,6 +44,7 @@ mod checked;
 mod cross;
 mod echo;
 mod layer;
+mod overlay;
 pub mod raw;
 
 pub use checked::{
@@ -51,6 +52,7 @@ pub use checked::{
     MetricsConfig, PlantConfig, ProcessRealtime, RuntimeConfig, SimulationConfig, SupervisorConfig,
     WakeMode,
 };
+pub use overlay::control_layer;
 
 use std::fmt;
 use std::path::Path;

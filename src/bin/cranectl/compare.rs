@@ -9,11 +9,12 @@
 
 use crate::Failure;
 use crate::cli::CompareArgs;
-use crate::moves::{self, control_layer};
-use crate::report::{RunSummary, Scored};
+use crate::moves;
+use crane_config::control_layer;
 use crane_config::{Config, ControllerKind};
 use crane_plant::Disturbance;
 use crane_plot::{Corner, Figure, Panel, PlotError, Rgb, Series, exponential_bound};
+use crane_runs::{RunSummary, Scored};
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};

@@ -12,12 +12,10 @@ mod install;
 mod limit;
 mod moves;
 mod operate;
-mod report;
 mod rig;
 mod runs;
 mod safety;
 mod sim;
-mod trajectory;
 
 use clap::Parser;
 use cli::{Cli, Command, ConfigCommand};
@@ -44,6 +42,9 @@ pub enum Failure {
     /// A port failed while in use (exit code 1).
     #[error(transparent)]
     Port(#[from] crane_ipc::PortError),
+    /// Scoring a move, or reading a run file (exit code 2 for the user's input).
+    #[error(transparent)]
+    Runs(#[from] crane_runs::RunsError),
 }
 
 impl Failure {
@@ -56,7 +57,8 @@ impl Failure {
     pub fn exit_code(&self) -> u8 {
         match self {
             Failure::Input(_) | Failure::Config(_) => 2,
-            Failure::Runtime(_) | Failure::Ipc(_) | Failure::Port(_) => 1,
+            Failure::Runs(e) if e.is_input() => 2,
+            Failure::Runtime(_) | Failure::Ipc(_) | Failure::Port(_) | Failure::Runs(_) => 1,
         }
     }
 }

@@ -6,7 +6,7 @@
 
 use crate::Failure;
 use crate::cli::{ControllerArg, OnOff};
-use crane_config::Config;
+use crane_config::{Config, control_layer};
 use crane_control::Setpoint;
 use crane_metrics::Metrics;
 use crane_simulator::{SimulatedCrane, TickRecord, run_closed_loop};
@@ -19,15 +19,6 @@ const PROGRESS_MIN_TICKS: u64 = 200_000;
 
 /// Longest simulated move, in seconds.
 const MAX_DURATION_S: f64 = 86_400.0;
-
-/// A one-key layer `[control] key = value`.
-pub fn control_layer(key: &str, value: toml::Value) -> toml::Table {
-    let mut control = toml::Table::new();
-    control.insert(key.into(), value);
-    let mut t = toml::Table::new();
-    t.insert("control".into(), toml::Value::Table(control));
-    t
-}
 
 /// The command-line values common to the commands that make a move, each as a one-key
 /// layer over the configuration, so they pass the same checks as the file and an error
@@ -56,17 +47,12 @@ pub fn overrides(
     out
 }
 
-/// `config` with each layer laid over it in turn and checked again; an error names the
-/// layer's source (a flag such as `--target`).
+/// `config` with each layer laid over it in turn ([`Config::with_layers`]).
 pub fn apply_layers<'a>(
     config: &Config,
     layers: impl IntoIterator<Item = (&'a str, toml::Table)>,
 ) -> Result<Config, Failure> {
-    let mut config = config.clone();
-    for (source, layer) in layers {
-        config = config.with_overrides(layer, source)?;
-    }
-    Ok(config)
+    Ok(config.with_layers(layers)?)
 }
 
 /// Refuse a `--duration` outside `0 < seconds <= 86400`.
@@ -82,7 +68,7 @@ pub fn check_duration(duration_s: f64) -> Result<(), Failure> {
 
 /// Control periods in `duration_s`.
 pub fn ticks(config: &Config, duration_s: f64) -> u64 {
-    (duration_s / config.control.period_s).round() as u64
+    config.ticks(duration_s)
 }
 
 /// One move of the configured controller on the configured simulated crane, from the

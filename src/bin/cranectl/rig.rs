@@ -34,23 +34,18 @@ use self::children::{ChildEnd, Children, How, Role, TERM_TIMEOUT, status_text};
 use crate::Failure;
 use crate::cli::{ModeArg, RigArgs};
 use crate::moves;
-use crate::report::{self, RunSummary, Scored};
 use crate::safety::{self, request};
-use crate::trajectory::Trajectory;
 use crane_config::Config;
-use crane_control::{Command as LimitedCommand, Diagnostics};
 use crane_ipc::{
     Channel, CommandSample, ProcessKind, Pub, RequestKind, RequestSample, Rig, SensorSample,
-    SetpointSample, Sub, SupervisorSample, command_flags, sensor_flags,
+    SetpointSample, Sub, SupervisorSample,
 };
-use crane_metrics::{Metrics, MetricsAccumulator};
 use crane_node::{LoggerReport, ProcessReport};
-use crane_plant::State;
-use crane_sensing::Measurement;
-use crane_simulator::TickRecord;
+use crane_runs::Trajectory;
+use crane_runs::summary::{self as report, RunSummary, Scored};
+use crane_runs::{MonitorCounts, Score};
 use crane_tick::{DisplayNs, Percentiles, Shutdown, monotonic_ns};
 use serde::Serialize;
-use std::collections::VecDeque;
 use std::io::Write;
 use std::os::unix::process::ExitStatusExt;
 use std::path::{Path, PathBuf};
@@ -114,29 +109,6 @@ impl RigOutcome {
         parts.extend(self.problems.iter().cloned());
         (!parts.is_empty()).then(|| Failure::Runtime(parts.join("\n  ")))
     }
-}
-
-/// What cranectl itself saw on the channels.
-#[derive(Debug, Default, Clone, Serialize)]
-pub struct MonitorCounts {
-    /// Sensor samples received.
-    pub sensor_samples: u64,
-    /// Command samples received.
-    pub command_samples: u64,
-    /// Sensor samples cranectl did not receive (gaps in `seq`): the metrics are then
-    /// incomplete, and the run says so.
-    pub sensor_gaps: u64,
-    /// Ticks of the move with no command for their tick (zero force was applied).
-    pub ticks_without_command: u64,
-    /// Ticks of the move the output was held in its safe state (supervisor tripped or
-    /// silent, or a hardware stop input).
-    pub safe_state_ticks: u64,
-    /// The supervisor's trips during the run, from its last verdict.
-    pub supervisor_trips: u64,
-    /// Its last trip, in words (none: never tripped after arming).
-    pub last_trip: Option<String>,
-    /// Ticks outside the eq. (15) envelope, with `supervisor.eq15 = "warn"`.
-    pub eq15_warnings: u32,
 }
 
 /// Write to stdout, ignoring a closed one (the terminal hung up: SIGHUP).
@@ -394,7 +366,7 @@ impl Monitor {
             self.last_progress = Instant::now();
         }
         let score = &mut self.score;
-        self.verdict.drain(|v| score.last_verdict = Some(v))?;
+        self.verdict.drain(|v| score.verdict(v))?;
         Ok(())
     }
 }
@@ -646,7 +618,7 @@ impl Session<'_> {
                 safety::ResetOutcome::Refused(v) if started.elapsed() > STARTUP_TIMEOUT => {
                     return Err(Failure::Runtime(format!(
                         "the supervisor refused to arm: {}",
-                        safety::reason_text(v.refusal, v.refusal_value, v.refusal_limit)
+                        crane_runs::reason_text(v.refusal, v.refusal_value, v.refusal_limit)
                     )));
                 }
                 safety::ResetOutcome::Refused(_) => std::thread::sleep(Duration::from_millis(50)),
@@ -697,7 +669,7 @@ impl Session<'_> {
                 self.notes.push(format!(
                     "lockstep: {} ticks in a row without an answer from the controller (each waited runtime.lockstep_timeout_ms): cranectl stopped the rig at tick {}{}",
                     self.monitor.missed_in_a_row,
-                    self.monitor.score.last_seq.unwrap_or(0),
+                    self.monitor.score.last_seq().unwrap_or(0),
                     self.children.stderr_tail()
                 ));
                 return Ok(());
@@ -717,7 +689,7 @@ impl Session<'_> {
     fn reap(&mut self) -> Result<bool, Failure> {
         let mut go_on = true;
         for (name, role, status) in self.children.reap() {
-            let tick = self.monitor.score.last_seq;
+            let tick = self.monitor.score.last_seq();
             let at = tick.map_or("before the first tick".to_string(), |t| {
                 format!("at tick {t}")
             });
@@ -763,7 +735,7 @@ impl Session<'_> {
                             "lockstep cannot run on without {name}: cranectl stopped the rig {at}"
                         ));
                         go_on = false;
-                    } else if role == Role::Controller && self.monitor.score.start.is_none() {
+                    } else if role == Role::Controller && !self.monitor.score.started() {
                         self.notes.push(format!(
                             "the move had not started when {name} died (no command after the \
                              set-point): cranectl stopped the rig {at}"
@@ -793,10 +765,11 @@ impl Session<'_> {
         // The supervisor judges the closing sample too: let its verdict be published
         // before the others (the logger among them) are told to stop, so the run file has
         // it. Bounded: a supervisor that has died is reported, not waited for.
-        if self.children.running(Role::Supervisor) && self.monitor.score.final_seen {
-            let closing = self.monitor.score.last_seq;
+        if self.children.running(Role::Supervisor) && self.monitor.score.finished() {
+            let closing = self.monitor.score.last_seq();
             let until = Instant::now() + Duration::from_millis(500);
-            while self.monitor.score.last_verdict.map(|v| v.seq) < closing && Instant::now() < until
+            while self.monitor.score.last_verdict().map(|v| v.seq) < closing
+                && Instant::now() < until
             {
                 let _ = self.monitor.poll();
                 std::thread::sleep(Duration::from_millis(1));
@@ -937,18 +910,18 @@ impl Session<'_> {
             score, trajectory, ..
         } = self.monitor;
         let mut counts = score.counts.clone();
-        if let Some(v) = score.last_verdict {
+        if let Some(v) = score.last_verdict() {
             counts.supervisor_trips = v.trips;
             counts.eq15_warnings = v.warnings;
             counts.last_trip = (v.trip_seq != crane_ipc::NO_TICK).then(|| {
                 format!(
                     "tick {}: {}",
                     v.trip_seq,
-                    safety::reason_text(v.last_reason, v.last_value, v.last_limit)
+                    crane_runs::reason_text(v.last_reason, v.last_value, v.last_limit)
                 )
             });
         }
-        let final_sample = score.final_seen;
+        let final_sample = score.finished();
         let target_m = self.config.control.target_m;
         let start_m = score.start_m().unwrap_or(self.config.plant.initial.x_m);
         let scored = if self.board {
@@ -1058,180 +1031,6 @@ impl TempConfig {
 impl Drop for TempConfig {
     fn drop(&mut self) {
         let _ = std::fs::remove_file(&self.0);
-    }
-}
-
-/// Scores the move from the samples as they come.
-pub(crate) struct Score {
-    accumulator: MetricsAccumulator,
-    disturbance: crane_plant::Disturbance,
-    period_s: f64,
-    ticks: u64,
-    /// The sensor tick the move began at (the first command after the set-point).
-    start: Option<u64>,
-    /// Commands not yet paired with their tick.
-    commands: VecDeque<CommandSample>,
-    /// The previous sensor sample, waiting for the force of its tick.
-    pending: Option<SensorSample>,
-    last_seq: Option<u64>,
-    scored: u64,
-    /// Where the first scored sample found the trolley.
-    start_m: Option<f64>,
-    final_seen: bool,
-    pub(crate) counts: MonitorCounts,
-    last_verdict: Option<SupervisorSample>,
-}
-
-impl Score {
-    pub(crate) fn new(config: &Config, ticks: u64, scored: Scored) -> Self {
-        Score {
-            accumulator: MetricsAccumulator::new(
-                scored.spec(config),
-                config.control.target_m,
-                config.control.period_s,
-            ),
-            start_m: None,
-            disturbance: config.plant.disturbance,
-            period_s: config.control.period_s,
-            ticks,
-            start: None,
-            commands: VecDeque::new(),
-            pending: None,
-            last_seq: None,
-            scored: 0,
-            final_seen: false,
-            counts: MonitorCounts::default(),
-            last_verdict: None,
-        }
-    }
-
-    pub(crate) fn command(&mut self, c: CommandSample) {
-        self.counts.command_samples += 1;
-        if self.start.is_none() && c.flags & command_flags::HOLDING == 0 {
-            self.start = Some(c.seq);
-        }
-        self.commands.push_back(c);
-    }
-
-    pub(crate) fn sensor(&mut self, s: SensorSample, trajectory: &mut Trajectory) {
-        self.counts.sensor_samples += 1;
-        if let Some(l) = self.last_seq
-            && s.seq > l + 1
-        {
-            self.counts.sensor_gaps += s.seq - l - 1;
-            self.pending = None; // its force is lost with the gap
-        }
-        self.last_seq = Some(s.seq);
-        if s.flags & sensor_flags::FINAL != 0 {
-            self.final_seen = true;
-        }
-        if let Some(prev) = self.pending.take()
-            && let Some(start) = self.start
-            && prev.seq >= start
-            && self.scored < self.ticks
-        {
-            let command = self.command_for(prev.seq);
-            if command.is_none() {
-                self.counts.ticks_without_command += 1;
-            }
-            if s.flags & sensor_flags::SAFE_STATE != 0 {
-                self.counts.safe_state_ticks += 1;
-            }
-            let rec = record(&prev, command, s.applied_force_n, prev.seq - start, self);
-            self.start_m.get_or_insert(rec.truth.x_m);
-            self.accumulator.push(&rec.metric_sample());
-            trajectory.write(&rec);
-            self.scored += 1;
-        }
-        self.pending = Some(s);
-    }
-
-    /// The command that answered tick `seq`, dropping older ones.
-    fn command_for(&mut self, seq: u64) -> Option<CommandSample> {
-        while self.commands.front().is_some_and(|c| c.seq < seq) {
-            self.commands.pop_front();
-        }
-        match self.commands.front() {
-            Some(c) if c.seq == seq => self.commands.pop_front(),
-            _ => None,
-        }
-    }
-
-    /// The move has run its ticks.
-    fn move_done(&self) -> bool {
-        self.scored >= self.ticks
-    }
-
-    /// Nothing more will come.
-    fn finished(&self) -> bool {
-        self.final_seen
-    }
-
-    /// Where the move started: the trolley at the first scored sample.
-    pub(crate) fn start_m(&self) -> Option<f64> {
-        self.start_m
-    }
-
-    pub(crate) fn metrics(self) -> Metrics {
-        self.accumulator.finish()
-    }
-}
-
-/// The tick record of `sensor[k]`, its command, and the force applied over it.
-fn record(
-    s: &SensorSample,
-    c: Option<CommandSample>,
-    applied_force_n: f64,
-    move_tick: u64,
-    score: &Score,
-) -> TickRecord {
-    let t_s = move_tick as f64 * score.period_s;
-    let c = c.unwrap_or_default();
-    TickRecord {
-        tick: move_tick,
-        t_s,
-        // On the board there is no truth: the metrics are of what the sensors say.
-        truth: if s.flags & sensor_flags::TRUTH_VALID != 0 {
-            State {
-                x_m: s.truth[0],
-                v_m_per_s: s.truth[1],
-                theta_rad: s.truth[2],
-                omega_rad_per_s: s.truth[3],
-            }
-        } else {
-            State {
-                x_m: s.x_m,
-                v_m_per_s: s.v_m_per_s,
-                theta_rad: s.theta_rad,
-                omega_rad_per_s: s.omega_rad_per_s,
-            }
-        },
-        measurement: Measurement {
-            position_counts: s.position_counts,
-            angle_counts: s.angle_counts,
-            estimate: State {
-                x_m: s.x_m,
-                v_m_per_s: s.v_m_per_s,
-                theta_rad: s.theta_rad,
-                omega_rad_per_s: s.omega_rad_per_s,
-            },
-        },
-        command: LimitedCommand {
-            force_n: applied_force_n,
-            raw_force_n: c.raw_force_n,
-            saturated: c.flags & command_flags::SATURATED != 0,
-            non_finite: c.flags & command_flags::NON_FINITE != 0,
-            diagnostics: Diagnostics {
-                feedforward_n: c.feedforward_n,
-                sliding_surface: c.sliding_surface,
-                errors: c.errors,
-                estimates: c.estimates,
-                performance_bound: c.performance_bound,
-                envelope_lost: c.flags & command_flags::ENVELOPE_LOST != 0,
-                reference: None,
-            },
-        },
-        disturbance_n: score.disturbance.force_n(t_s),
     }
 }
 

@@ -3,9 +3,9 @@
 use crate::Failure;
 use crate::cli::SimArgs;
 use crate::moves;
-use crate::report::{self, RunSummary, Scored};
-use crate::trajectory::Trajectory;
 use crane_config::Config;
+use crane_runs::Trajectory;
+use crane_runs::summary::{self as report, RunSummary, Scored};
 
 pub fn run(config: &Config, args: &SimArgs) -> Result<(), Failure> {
     moves::check_duration(args.run.duration)?;

@@ -1,7 +1,7 @@
 //! The trajectory CSV, one row per tick: the same columns for `sim` (in-process) and
 //! `run` (over the processes), so two runs compare row by row.
 
-use crate::Failure;
+use crate::RunsError;
 use crane_simulator::TickRecord;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -16,12 +16,13 @@ pub struct Trajectory {
 
 impl Trajectory {
     /// Create the file named by `--csv` (nothing if `None`).
-    pub fn create(path: Option<&Path>) -> Result<Self, Failure> {
+    pub fn create(path: Option<&Path>) -> Result<Self, RunsError> {
         let out = match path {
             Some(p) => Some((
                 p.to_path_buf(),
-                csv::Writer::from_path(p).map_err(|e| {
-                    Failure::Input(format!("--csv {}: cannot create: {e}", p.display()))
+                csv::Writer::from_path(p).map_err(|source| RunsError::CreateCsv {
+                    path: p.to_path_buf(),
+                    source,
                 })?,
             )),
             None => None,
@@ -46,17 +47,14 @@ impl Trajectory {
     }
 
     /// Flush; the path and row count, or the first error.
-    pub fn finish(self) -> Result<Option<(PathBuf, u64)>, Failure> {
+    pub fn finish(self) -> Result<Option<(PathBuf, u64)>, RunsError> {
         let Some((path, mut w)) = self.out else {
             return Ok(None);
         };
-        let failed = |e: &dyn std::fmt::Display| {
-            Failure::Runtime(format!("{}: cannot write: {e}", path.display()))
-        };
         if let Some(e) = self.error {
-            return Err(failed(&e));
+            return Err(RunsError::write(&path, e));
         }
-        w.flush().map_err(|e| failed(&e))?;
+        w.flush().map_err(|e| RunsError::write(&path, e))?;
         Ok(Some((path, self.rows)))
     }
 }

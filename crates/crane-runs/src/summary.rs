@@ -1,6 +1,7 @@
-//! Printing metrics: the table for people, JSON for scripts.
+//! A scored move: its metrics with the time-optimal reference, as a table for people and
+//! JSON for scripts.
 
-use crate::limit::{self, LimitPlant};
+use crate::optimal::{self as limit, LimitPlant};
 use crane_config::Config;
 use crane_metrics::{Metrics, MetricsSpec};
 use serde::Serialize;
@@ -48,13 +49,17 @@ impl Scored {
 /// One scored move.
 #[derive(Debug, Serialize)]
 pub struct RunSummary {
+    /// The controller's configuration name.
     pub controller: &'static str,
+    /// Whether friction feed-forward was on.
     pub friction_feedforward: bool,
+    /// The set-point scored against.
     pub target_m: f64,
     /// "true state" or "measured state".
     pub scored_on: &'static str,
     /// The settled time's swing threshold used.
     pub settle_swing_rad: f64,
+    /// The move's metrics.
     #[serde(flatten)]
     pub metrics: Metrics,
     /// The minimum time of this move with the largest swing it used (`cranectl limit`).

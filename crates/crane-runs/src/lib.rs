@@ -1,0 +1,29 @@
+//! What is known about a move and its record, for the operator's tools (`cranectl`):
+//!
+//! - scoring a move: [`summary`] (its metrics beside the time-optimal reference of
+//!   [`optimal`], as a table or JSON), [`score`] (a move scored from its samples as they
+//!   come, live or from a file), [`trajectory`] (the per-tick CSV of `sim` and `run`);
+//! - reading a run file back ([`load()`]) and what a control engineer does with it:
+//!   [`report`], [`export`] as CSV, [`replay`] through a controller;
+//! - [`words`]: the supervisor's reason codes in an operator's words and units.
+//!
+//! It prints nothing: results come back as data with a text form ([`std::fmt::Display`]
+//! or a function returning `String`) and failures as [`RunsError`].
+
+mod error;
+pub mod export;
+pub mod load;
+pub mod optimal;
+pub mod replay;
+pub mod report;
+pub mod score;
+pub mod summary;
+pub mod trajectory;
+pub mod words;
+
+pub use error::RunsError;
+pub use load::{Lifetime, Run, lifetimes, load};
+pub use score::{MonitorCounts, Score};
+pub use summary::{RunSummary, Scored};
+pub use trajectory::Trajectory;
+pub use words::reason_text;
