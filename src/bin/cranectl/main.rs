@@ -45,6 +45,10 @@ pub enum Failure {
     /// Scoring a move, or reading a run file (exit code 2 for the user's input).
     #[error(transparent)]
     Runs(#[from] crane_runs::RunsError),
+    /// Running the rig, or an operator's request to it (exit code 2 for the user's
+    /// input).
+    #[error(transparent)]
+    Rig(#[from] crane_rig::RigError),
 }
 
 impl Failure {
@@ -58,7 +62,12 @@ impl Failure {
         match self {
             Failure::Input(_) | Failure::Config(_) => 2,
             Failure::Runs(e) if e.is_input() => 2,
-            Failure::Runtime(_) | Failure::Ipc(_) | Failure::Port(_) | Failure::Runs(_) => 1,
+            Failure::Rig(e) if e.is_input() => 2,
+            Failure::Runtime(_)
+            | Failure::Ipc(_)
+            | Failure::Port(_)
+            | Failure::Runs(_)
+            | Failure::Rig(_) => 1,
         }
     }
 }

@@ -14,7 +14,7 @@
 //! without stopping it. The kernel sends that signal when the *thread* that forked the
 //! child ends: children are spawned from cranectl's main thread only.
 
-use crate::Failure;
+use crate::RigError;
 use crane_ipc::{ProcessKind, Pub, RequestKind, RequestSample};
 use crane_node::process::PARENT_PID_ENV;
 use crane_node::{LoggerReport, ProcessReport};
@@ -36,7 +36,9 @@ const PIPE_TIMEOUT: Duration = Duration::from_secs(2);
 pub enum Role {
     /// `crane-sim` or `crane-gts400`: drives the actuator.
     Io,
+    /// `crane-supervisor`: judges every sample, gates the force.
     Supervisor,
+    /// `crane-controller`: answers every sample with a command.
     Controller,
     /// Not in the safety chain.
     Logger,
@@ -72,8 +74,11 @@ pub enum How {
 /// A child's end, as the outcome reports it.
 #[derive(Debug, Clone, Serialize)]
 pub struct ChildEnd {
+    /// Its binary.
     pub process: &'static str,
+    /// Its pid.
     pub pid: u32,
+    /// How it ended.
     pub how: How,
     /// Its exit status in words (`exit status: 0`, `signal: 9 (SIGKILL)`).
     pub status: String,
@@ -166,7 +171,7 @@ impl Children {
         dir: &Path,
         name: &'static str,
         args: &[String],
-    ) -> Result<(), Failure> {
+    ) -> Result<(), RigError> {
         let mut child = Command::new(dir.join(name))
             .args(args)
             .env(PARENT_PID_ENV, std::process::id().to_string())
@@ -175,11 +180,11 @@ impl Children {
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
             .spawn()
-            .map_err(|e| Failure::Runtime(format!("cannot start {name}: {e}")))?;
+            .map_err(|e| RigError::Failed(format!("cannot start {name}: {e}")))?;
         let (Some(out), Some(err)) = (child.stdout.take(), child.stderr.take()) else {
             let _ = child.kill();
             let _ = child.wait();
-            return Err(Failure::Runtime(format!("{name}: no pipe to its output")));
+            return Err(RigError::Failed(format!("{name}: no pipe to its output")));
         };
         self.procs.push(ChildProc {
             name,
@@ -221,9 +226,9 @@ impl Children {
 
     /// While the rig comes up: every child still runs (one that died is reaped and
     /// named).
-    pub fn check_alive(&mut self) -> Result<(), Failure> {
+    pub fn check_alive(&mut self) -> Result<(), RigError> {
         match self.reap().first() {
-            Some(&(name, _, status)) => Err(Failure::Runtime(format!(
+            Some(&(name, _, status)) => Err(RigError::Failed(format!(
                 "{name} stopped during start-up ({}){}",
                 status_text(status),
                 self.stderr_tail()
@@ -304,7 +309,7 @@ impl Children {
         }
         if let Some((publisher, target)) = ask {
             // A failed request only means SIGTERM comes sooner.
-            if crate::safety::request(publisher, RequestKind::Stop, target).is_ok() {
+            if crate::operator::request(publisher, RequestKind::Stop, target).is_ok() {
                 self.wait_for(&which, How::Stopped, Instant::now() + request_wait, poll);
             }
         }

@@ -1,0 +1,589 @@
+//! The operator's protocol, as `cranectl move`, `estop`, `reset` and `status` speak it
+//! to a running rig over its channels (docs/safety.md, docs/operations.md).
+
+use crate::RigError;
+use crane_envelope::Check;
+use crane_ipc::{
+    CommandSample, ProcessKind, Reason, RequestKind, RequestSample, Rig, SensorSample,
+    SetpointSample, StatusSample, SupervisorSample, SupervisorState, policy,
+};
+use crane_runs::reason_text;
+use crane_tick::{DisplayNs, monotonic_ns};
+use serde::Serialize;
+use std::fmt;
+use std::time::{Duration, Instant};
+
+/// How long to wait for the supervisor's first verdict, and for its answer.
+pub const ANSWER_TIMEOUT: Duration = Duration::from_secs(2);
+
+/// Publish one operator request.
+pub fn request(
+    publisher: &crane_ipc::Pub<RequestSample>,
+    kind: RequestKind,
+    target: Option<ProcessKind>,
+) -> Result<(), RigError> {
+    publisher.send(RequestSample::new(kind, target, monotonic_ns()))?;
+    Ok(())
+}
+
+/// The newest verdict waiting on `sub`, waiting up to `timeout` for one.
+pub fn latest(
+    sub: &crane_ipc::Sub<SupervisorSample>,
+    timeout: Duration,
+) -> Result<Option<SupervisorSample>, RigError> {
+    let until = Instant::now() + timeout;
+    loop {
+        let mut newest = None;
+        sub.drain(|v| newest = Some(v))?;
+        if newest.is_some() || Instant::now() >= until {
+            return Ok(newest);
+        }
+        std::thread::sleep(Duration::from_millis(1));
+    }
+}
+
+/// A verdict as `status --json` shows it.
+#[derive(Debug, Serialize)]
+pub struct SupervisorView {
+    /// The tick it judged.
+    pub seq: u64,
+    /// Its state's name.
+    pub state: &'static str,
+    /// Why it is tripped (absent when armed).
+    pub reason: Option<String>,
+    /// Trips since it started.
+    pub trips: u64,
+    /// The latest trip, kept after a reset.
+    pub last_trip: Option<String>,
+    /// The tick of the latest trip.
+    pub last_trip_tick: Option<u64>,
+    /// Resets and recoveries accepted.
+    pub resets: u32,
+    /// Resets and recoveries refused.
+    pub refusals: u32,
+    /// Why the latest was refused.
+    pub last_refusal: Option<String>,
+    /// Operator e-stops.
+    pub estops: u32,
+    /// Ticks outside eq. (15) in warn mode, and the latest bound broken.
+    pub eq15_warnings: u32,
+    /// The bound the latest warning broke.
+    pub last_eq15_warning: Option<&'static str>,
+}
+
+impl From<&SupervisorSample> for SupervisorView {
+    fn from(v: &SupervisorSample) -> Self {
+        let state = v.state();
+        let tripped = !v.permits_force();
+        SupervisorView {
+            seq: v.seq,
+            state: state.map_or("unknown", SupervisorState::name),
+            reason: tripped.then(|| reason_text(v.reason, v.value, v.limit)),
+            trips: v.trips,
+            last_trip: (v.trip_seq != crane_ipc::NO_TICK)
+                .then(|| reason_text(v.last_reason, v.last_value, v.last_limit)),
+            last_trip_tick: (v.trip_seq != crane_ipc::NO_TICK).then_some(v.trip_seq),
+            resets: v.resets,
+            refusals: v.refusals,
+            last_refusal: (v.refusals > 0)
+                .then(|| reason_text(v.refusal, v.refusal_value, v.refusal_limit)),
+            estops: v.estops,
+            eq15_warnings: v.warnings,
+            last_eq15_warning: Check::from_code(v.warning).map(Check::name),
+        }
+    }
+}
+
+/// The supervisor lines of `status`.
+pub fn supervisor_text(v: Option<&SupervisorView>) -> String {
+    let Some(v) = v else {
+        return "  supervisor: no verdict (none running, or no I/O process ticking): the I/O \
+                process holds its safe state\n"
+            .into();
+    };
+    let mut out = match &v.reason {
+        None if v.state == "recovering" => format!(
+            "  supervisor[{}]: RECOVERING (the recovery law holds the trolley and damps the \
+             swing; armed once at rest)\n",
+            v.seq
+        ),
+        None => format!("  supervisor[{}]: ARMED\n", v.seq),
+        Some(r) => format!("  supervisor[{}]: TRIPPED, {r}\n", v.seq),
+    };
+    out.push_str(&format!(
+        "    {} trips, {} resets and recoveries accepted, {} refused, {} e-stops\n",
+        v.trips, v.resets, v.refusals, v.estops
+    ));
+    if let (Some(t), Some(k)) = (&v.last_trip, v.last_trip_tick) {
+        out.push_str(&format!("    last trip at tick {k}: {t}\n"));
+    }
+    if let Some(r) = &v.last_refusal {
+        out.push_str(&format!("    last refused reset: {r}\n"));
+    }
+    if let Some(w) = v.last_eq15_warning {
+        out.push_str(&format!(
+            "    eq. (15) warnings: {} ticks, the latest on the {w}\n",
+            v.eq15_warnings
+        ));
+    }
+    out
+}
+
+/// What came of a reset.
+pub enum ResetOutcome {
+    /// Accepted: the verdict that shows it.
+    Armed(SupervisorSample),
+    /// Refused: the verdict with the reason.
+    Refused(SupervisorSample),
+}
+
+/// Ask the supervisor whose verdict `baseline` is for a reset, and wait for its answer.
+pub fn reset_supervisor(
+    request_pub: &crane_ipc::Pub<RequestSample>,
+    sub: &crane_ipc::Sub<SupervisorSample>,
+    baseline: &SupervisorSample,
+) -> Result<ResetOutcome, RigError> {
+    ask_supervisor(request_pub, sub, baseline, RequestKind::Reset)
+}
+
+/// Send the supervisor a reset or a recovery request (`kind`) and wait for its answer.
+pub fn ask_supervisor(
+    request_pub: &crane_ipc::Pub<RequestSample>,
+    sub: &crane_ipc::Sub<SupervisorSample>,
+    baseline: &SupervisorSample,
+    kind: RequestKind,
+) -> Result<ResetOutcome, RigError> {
+    request(request_pub, kind, Some(ProcessKind::Supervisor))?;
+    let until = Instant::now() + ANSWER_TIMEOUT;
+    while Instant::now() < until {
+        let mut answer = None;
+        sub.drain(|v| {
+            if answer.is_none() {
+                if v.resets > baseline.resets {
+                    answer = Some(ResetOutcome::Armed(v));
+                } else if v.refusals > baseline.refusals {
+                    answer = Some(ResetOutcome::Refused(v));
+                }
+            }
+        })?;
+        if let Some(a) = answer {
+            return Ok(a);
+        }
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    Err(RigError::Failed(format!(
+        "the supervisor did not answer the reset within {} s (is the I/O process ticking?)",
+        ANSWER_TIMEOUT.as_secs()
+    )))
+}
+
+/// `cranectl estop`: trip the supervisor on `prefix` at once; its verdict that confirms
+/// it.
+pub fn estop(prefix: &str) -> Result<SupervisorSample, RigError> {
+    let (rig, _) = Rig::open(prefix, "cranectl-estop")?;
+    let sub = rig.supervisor()?.subscriber(64)?;
+    let request_pub = rig.request()?.publisher(&rig)?;
+    let sent_ns = monotonic_ns();
+    request(
+        &request_pub,
+        RequestKind::Estop,
+        Some(ProcessKind::Supervisor),
+    )?;
+    let until = Instant::now() + ANSWER_TIMEOUT;
+    let mut resent = false;
+    while Instant::now() < until {
+        let mut confirmed = None;
+        sub.drain(|v| {
+            if v.stamp_ns > sent_ns && !v.permits_force() && v.estops > 0 {
+                confirmed = Some(v);
+            }
+        })?;
+        if let Some(v) = confirmed {
+            return Ok(v);
+        }
+        if !resent && Instant::now() + ANSWER_TIMEOUT / 2 > until {
+            // A supervisor that connected to the request channel just now may have
+            // missed the first one.
+            request(
+                &request_pub,
+                RequestKind::Estop,
+                Some(ProcessKind::Supervisor),
+            )?;
+            resent = true;
+        }
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    Err(RigError::Failed(format!(
+        "no supervisor on prefix {prefix:?} confirmed the e-stop within {} s; without \
+         verdicts the I/O process holds its safe state, but check the rig",
+        ANSWER_TIMEOUT.as_secs()
+    )))
+}
+
+/// How often `reset --wait` asks again while the crane is not at rest yet.
+const RETRY_INTERVAL: Duration = Duration::from_millis(100);
+
+/// What `cranectl reset` asks of the supervisor.
+#[derive(Debug, Clone, Copy)]
+pub struct ResetRequest {
+    /// A supervised recovery instead of a reset.
+    pub recover: bool,
+    /// Wait: a reset asks again while the crane is not at rest yet; a recovery is
+    /// followed until it ends.
+    pub wait: bool,
+    /// How long to wait, in seconds.
+    pub timeout_s: u64,
+}
+
+/// A supervisor's session of `cranectl reset`: its channels and its newest verdict.
+pub struct Resetting {
+    /// The rig's prefix.
+    pub prefix: String,
+    sub: crane_ipc::Sub<SupervisorSample>,
+    request_pub: crane_ipc::Pub<RequestSample>,
+    baseline: SupervisorSample,
+    _rig: Rig,
+}
+
+impl Resetting {
+    /// Open the rig on `prefix` and wait for the supervisor's first verdict.
+    pub fn open(prefix: String) -> Result<Self, RigError> {
+        let (rig, _) = Rig::open(&prefix, "cranectl-reset")?;
+        let sub = rig.supervisor()?.subscriber(64)?;
+        let request_pub = rig.request()?.publisher(&rig)?;
+        let Some(baseline) = latest(&sub, ANSWER_TIMEOUT)? else {
+            return Err(RigError::Failed(format!(
+                "no supervisor verdict on prefix {prefix:?} within {} s: is crane-supervisor \
+                 running, and the I/O process ticking?",
+                ANSWER_TIMEOUT.as_secs()
+            )));
+        };
+        Ok(Resetting {
+            prefix,
+            sub,
+            request_pub,
+            baseline,
+            _rig: rig,
+        })
+    }
+
+    /// Ask for the reset or recovery until the supervisor accepts (its verdict then: armed
+    /// or recovering), or refuses for good (an error that says why, and what to do).
+    pub fn ask(
+        &mut self,
+        ask: ResetRequest,
+        deadline: Instant,
+    ) -> Result<SupervisorSample, RigError> {
+        let prefix = &self.prefix;
+        let (kind, what) = if ask.recover {
+            (RequestKind::Recover, "recovery")
+        } else {
+            (RequestKind::Reset, "reset")
+        };
+        loop {
+            match ask_supervisor(&self.request_pub, &self.sub, &self.baseline, kind)? {
+                ResetOutcome::Armed(v) => return Ok(v),
+                ResetOutcome::Refused(v) => {
+                    let not_at_rest = v.refusal().is_ok_and(Reason::is_not_at_rest);
+                    let why = reason_text(v.refusal, v.refusal_value, v.refusal_limit);
+                    if ask.wait && !ask.recover && not_at_rest && Instant::now() < deadline {
+                        self.baseline = v;
+                        std::thread::sleep(RETRY_INTERVAL);
+                        continue;
+                    }
+                    let hint = if not_at_rest && !ask.recover {
+                        "; `cranectl reset --recover` brings it to rest under supervision"
+                    } else {
+                        ""
+                    };
+                    let waited = if ask.wait && not_at_rest && !ask.recover {
+                        format!(" (still, after waiting {} s)", ask.timeout_s)
+                    } else {
+                        String::new()
+                    };
+                    return Err(RigError::Failed(format!(
+                        "{what} refused by the supervisor on prefix {prefix}{waited}: {why}{hint}"
+                    )));
+                }
+            }
+        }
+    }
+
+    /// Follow the recovery `accepted` began ([`wait_for_recovery`]).
+    pub fn follow_recovery(
+        &self,
+        accepted: &SupervisorSample,
+        started: Instant,
+        deadline: Instant,
+    ) -> Result<SupervisorSample, RigError> {
+        wait_for_recovery(&self.prefix, &self.sub, accepted, started, deadline)
+    }
+}
+
+/// `reset --recover --wait`: follow the recovery that `accepted` began until the
+/// supervisor arms (its verdict then), trips again, or `deadline` passes.
+pub fn wait_for_recovery(
+    prefix: &str,
+    sub: &crane_ipc::Sub<SupervisorSample>,
+    accepted: &SupervisorSample,
+    started: Instant,
+    deadline: Instant,
+) -> Result<SupervisorSample, RigError> {
+    let mut newest = *accepted;
+    while Instant::now() < deadline {
+        let mut ended = None;
+        sub.drain(|v| {
+            if ended.is_none() && v.seq >= accepted.seq {
+                newest = v;
+                if v.trips > accepted.trips || v.state() != Ok(SupervisorState::Recovering) {
+                    ended = Some(v);
+                }
+            }
+        })?;
+        match ended {
+            Some(v) if v.state() == Ok(SupervisorState::Armed) => return Ok(v),
+            Some(v) => {
+                return Err(RigError::Failed(format!(
+                    "the recovery on prefix {prefix} ended TRIPPED at tick {}: {}",
+                    v.seq,
+                    reason_text(v.reason, v.value, v.limit)
+                )));
+            }
+            None => std::thread::sleep(Duration::from_millis(1)),
+        }
+    }
+    Err(RigError::Failed(format!(
+        "the recovery on prefix {prefix} had not ended after {:.0} s (at tick {}: {}); the \
+         supervisor is still recovering",
+        started.elapsed().as_secs_f64(),
+        newest.seq,
+        newest.state().map_or("unknown", SupervisorState::name)
+    )))
+}
+
+/// How long `status` listens for samples and answers.
+const LISTEN: Duration = Duration::from_millis(300);
+/// How long `move` waits for the controller to take the target.
+const ACK_TIMEOUT: Duration = Duration::from_secs(5);
+
+/// `cranectl move`: send the controller on `prefix` a new target, and wait until its
+/// commands show it took it: the tick it did.
+pub fn move_to(prefix: &str, target_m: f64) -> Result<u64, RigError> {
+    if !target_m.is_finite() || target_m.abs() > 1.0e3 {
+        return Err(RigError::Input(format!(
+            "target {target_m} m is not allowed: -1000 <= metres <= 1000 (finite)"
+        )));
+    }
+    let (rig, _) = Rig::open(prefix, "cranectl-move")?;
+    let setpoint = rig.setpoint()?;
+    if setpoint.subscribers() == 0 {
+        return Err(RigError::Failed(format!(
+            "no controller is running on prefix {prefix:?}: nothing would follow the set-point"
+        )));
+    }
+    let commands = rig.command()?.subscriber(64)?;
+    let publisher = setpoint.publisher(&rig)?;
+    publisher.send(SetpointSample {
+        seq: 0,
+        stamp_ns: monotonic_ns(),
+        target_m,
+    })?;
+    // The sample lives in this publisher's memory: stay until the controller has taken
+    // it, which its commands show.
+    let until = Instant::now() + ACK_TIMEOUT;
+    while Instant::now() < until {
+        let mut taken = None;
+        commands.drain(|c| {
+            if c.target_m == target_m {
+                taken = Some(c.seq);
+            }
+        })?;
+        if let Some(seq) = taken {
+            return Ok(seq);
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    Err(RigError::Failed(format!(
+        "the controller on prefix {prefix:?} did not take the target within {} s (is the I/O process ticking?)",
+        ACK_TIMEOUT.as_secs()
+    )))
+}
+
+/// A rig's state as `status` shows it; [`fmt::Display`] is its text form.
+#[derive(Debug, Serialize)]
+pub struct Status {
+    prefix: String,
+    processes: Vec<ProcessStatus>,
+    supervisor: Option<SupervisorView>,
+    last_sensor: Option<SensorView>,
+    last_command: Option<CommandView>,
+}
+
+#[derive(Debug, Serialize)]
+struct ProcessStatus {
+    process: String,
+    pid: i32,
+    /// From its answer to the report request, if it answered.
+    report: Option<StatusView>,
+}
+
+#[derive(Debug, Serialize)]
+struct StatusView {
+    ticks: u64,
+    overruns: u64,
+    missed: u64,
+    scheduling: String,
+    lateness: crane_ipc::PercentilesNs,
+    compute: crane_ipc::PercentilesNs,
+    latency: crane_ipc::PercentilesNs,
+}
+
+#[derive(Debug, Serialize)]
+struct SensorView {
+    seq: u64,
+    x_m: f64,
+    v_m_per_s: f64,
+    theta_rad: f64,
+    omega_rad_per_s: f64,
+    applied_force_n: f64,
+    flags: u32,
+}
+
+#[derive(Debug, Serialize)]
+struct CommandView {
+    seq: u64,
+    force_n: f64,
+    target_m: f64,
+    flags: u32,
+}
+
+/// `cranectl status`: what the rig on `prefix` is doing, from what its channels carry
+/// over a short listen and the processes' answers to a report request. Read-only: it
+/// subscribes and asks through observer slots, never the safety chain's.
+pub fn status(prefix: String) -> Result<Status, RigError> {
+    let (rig, _) = Rig::open(&prefix, "cranectl-status")?;
+    let sensor_sub = rig.sensor()?.observer(4)?;
+    let command_sub = rig.command()?.observer(4)?;
+    let verdict_sub = rig.supervisor()?.observer(4)?;
+    let status_sub = rig.status()?.observer(64)?;
+    let request_pub = rig.request()?.observer_publisher(&rig)?;
+    request_pub.send(RequestSample::new(
+        RequestKind::Report,
+        None,
+        monotonic_ns(),
+    ))?;
+    let mut last_sensor: Option<SensorSample> = None;
+    let mut last_command: Option<CommandSample> = None;
+    let mut last_verdict: Option<SupervisorSample> = None;
+    let mut answers: Vec<StatusSample> = Vec::new();
+    let until = Instant::now() + LISTEN;
+    while Instant::now() < until {
+        sensor_sub.drain(|s| last_sensor = Some(s))?;
+        command_sub.drain(|c| last_command = Some(c))?;
+        verdict_sub.drain(|v| last_verdict = Some(v))?;
+        status_sub.drain(|s| answers.push(s))?;
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let processes = rig
+        .alive_processes()
+        .into_iter()
+        .filter(|(name, _)| name.starts_with("crane-"))
+        .map(|(process, pid)| {
+            let report = answers
+                .iter()
+                .rev()
+                .find(|a| a.pid as i32 == pid && a.process().is_ok_and(|k| k.binary() == process))
+                .map(|a| StatusView {
+                    ticks: a.ticks,
+                    overruns: a.overruns,
+                    missed: a.missed,
+                    scheduling: if a.policy == policy::FIFO {
+                        format!("SCHED_FIFO {}", a.priority)
+                    } else {
+                        "SCHED_OTHER".into()
+                    },
+                    lateness: a.lateness,
+                    compute: a.compute,
+                    latency: a.latency,
+                });
+            ProcessStatus {
+                process,
+                pid,
+                report,
+            }
+        })
+        .collect();
+    let status = Status {
+        prefix,
+        processes,
+        supervisor: last_verdict.as_ref().map(Into::into),
+        last_sensor: last_sensor.map(|s| SensorView {
+            seq: s.seq,
+            x_m: s.x_m,
+            v_m_per_s: s.v_m_per_s,
+            theta_rad: s.theta_rad,
+            omega_rad_per_s: s.omega_rad_per_s,
+            applied_force_n: s.applied_force_n,
+            flags: s.flags,
+        }),
+        last_command: last_command.map(|c| CommandView {
+            seq: c.seq,
+            force_n: c.force_n,
+            target_m: c.target_m,
+            flags: c.flags,
+        }),
+    };
+    Ok(status)
+}
+
+impl fmt::Display for Status {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&status_text(self))
+    }
+}
+
+fn status_text(s: &Status) -> String {
+    let mut out = format!("rig on prefix {}\n", s.prefix);
+    if s.processes.is_empty() {
+        out.push_str("  no crane process is running\n");
+    }
+    for p in &s.processes {
+        match &p.report {
+            Some(r) => out.push_str(&format!(
+                "  {:17} pid {:>7}  {}  {} ticks, {} overruns, {} missed; lateness p99 {}, compute p99 {}\n",
+                p.process,
+                p.pid,
+                r.scheduling,
+                r.ticks,
+                r.overruns,
+                r.missed,
+                DisplayNs(r.lateness.p99_ns),
+                DisplayNs(r.compute.p99_ns)
+            )),
+            None => out.push_str(&format!(
+                "  {:17} pid {:>7}  (did not answer the report request)\n",
+                p.process, p.pid
+            )),
+        }
+    }
+    out.push_str(&supervisor_text(s.supervisor.as_ref()));
+    match &s.last_sensor {
+        Some(x) => out.push_str(&format!(
+            "  sensor[{}]: x {:.4} m, v {:.4} m/s, theta {:.3} deg, force applied {:.2} N\n",
+            x.seq,
+            x.x_m,
+            x.v_m_per_s,
+            x.theta_rad.to_degrees(),
+            x.applied_force_n
+        )),
+        None => out.push_str("  no sensor sample (no I/O process ticking)\n"),
+    }
+    match &s.last_command {
+        Some(c) => out.push_str(&format!(
+            "  command[{}]: {:.2} N toward {:.4} m\n",
+            c.seq, c.force_n, c.target_m
+        )),
+        None => out.push_str("  no command sample (no controller answering)\n"),
+    }
+    out
+}
