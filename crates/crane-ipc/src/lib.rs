@@ -2,13 +2,16 @@
 //! iceoryx2 services they travel on (docs/architecture.md, "Channels").
 //!
 //! - [`samples`]: the fixed-size `#[repr(C)]` sample types, versioned by type name.
-//! - [`protocol`]: the codes the samples carry, as enums decoded at the boundary.
+//! - [`protocol`]: the codes the samples carry, as enums decoded at the boundary; the
+//!   states a sensor sample carries, as `crane_plant::State` (`SensorSample::estimate`,
+//!   `SensorSample::true_state`), converted in one module.
 //! - [`channels`]: [`Rig`], one process's handle on the services of one rig, opened
 //!   with one set of deliberately chosen settings; its ports know their channel, and
 //!   [`Pub::send`], [`Sub::drain`], [`Notify::notify`] and [`Listen::wait`] are the
 //!   per-tick path (allocation-free, errors as values that name the channel).
 
 pub mod channels;
+mod convert;
 pub mod protocol;
 pub mod samples;
 

@@ -5,7 +5,6 @@ use crate::RunsError;
 use crate::load::{Run, lifetimes};
 use crane_control::Setpoint;
 use crane_ipc::SensorSample;
-use crane_plant::State;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -105,12 +104,7 @@ pub fn replay(r: &Run, overrides: Option<&Path>) -> Result<Replayed, RunsError> 
                 law.skip(s.periods_since(l, period_ns).saturating_sub(1));
             }
             last = Some(s);
-            let measured = State {
-                x_m: s.x_m,
-                v_m_per_s: s.v_m_per_s,
-                theta_rad: s.theta_rad,
-                omega_rad_per_s: s.omega_rad_per_s,
-            };
+            let measured = s.estimate();
             law.observe_applied(s.applied_force_n);
             let out = law.step(
                 &measured,

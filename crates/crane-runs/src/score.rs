@@ -8,7 +8,6 @@ use crane_config::Config;
 use crane_control::{Command as LimitedCommand, Diagnostics};
 use crane_ipc::{CommandSample, SensorSample, SupervisorSample, command_flags, sensor_flags};
 use crane_metrics::{Metrics, MetricsAccumulator};
-use crane_plant::State;
 use crane_sensing::Measurement;
 use crane_simulator::TickRecord;
 use serde::Serialize;
@@ -193,30 +192,11 @@ fn record(
         tick: move_tick,
         t_s,
         // On the board there is no truth: the metrics are of what the sensors say.
-        truth: if s.flags & sensor_flags::TRUTH_VALID != 0 {
-            State {
-                x_m: s.truth[0],
-                v_m_per_s: s.truth[1],
-                theta_rad: s.truth[2],
-                omega_rad_per_s: s.truth[3],
-            }
-        } else {
-            State {
-                x_m: s.x_m,
-                v_m_per_s: s.v_m_per_s,
-                theta_rad: s.theta_rad,
-                omega_rad_per_s: s.omega_rad_per_s,
-            }
-        },
+        truth: s.true_state().unwrap_or_else(|| s.estimate()),
         measurement: Measurement {
             position_counts: s.position_counts,
             angle_counts: s.angle_counts,
-            estimate: State {
-                x_m: s.x_m,
-                v_m_per_s: s.v_m_per_s,
-                theta_rad: s.theta_rad,
-                omega_rad_per_s: s.omega_rad_per_s,
-            },
+            estimate: s.estimate(),
         },
         command: LimitedCommand {
             force_n: applied_force_n,
