@@ -377,19 +377,10 @@ fn sigterm_stops_the_simulator_cleanly_with_a_report() {
         seen += watch.sensors().len();
         seen > 50
     }));
-    procs.signal(sim, nix::sys::signal::Signal::SIGTERM);
-    let (_, child) = procs.0.remove(sim);
-    let out = child.wait_with_output().unwrap();
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let report: Value = serde_json::from_str(String::from_utf8_lossy(&out.stdout).trim()).unwrap();
+    let (report, stderr) = procs.terminate_with_stderr(sim);
     assert!(report["ticks"].as_u64().unwrap() > 50, "{report}");
     assert!(
-        String::from_utf8_lossy(&out.stderr).contains("safe state (zero force)"),
+        stderr.contains("safe state (zero force)"),
         "the actuator is left at zero force"
     );
     let last = watch.sensors().last().copied().expect("the closing sample");

@@ -16,7 +16,7 @@ use nix::sys::signal::Signal;
 use serde_json::Value;
 use std::io::Read;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, ExitStatus, Stdio};
+use std::process::{Child, Command, ExitStatus};
 use std::time::{Duration, Instant};
 use support::*;
 
@@ -121,16 +121,13 @@ impl Run {
     /// count as the logger's, and the logger would start late).
     fn start(name: &str, args: &[&str], env: &[(&str, &str)]) -> Run {
         let prefix = prefix(name);
-        let mut child = Command::new(CRANECTL)
-            .arg("run")
-            .args(["--prefix", &prefix])
-            .args(args)
-            .envs(env.iter().copied())
-            .stdin(Stdio::null())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .expect("cranectl runs");
+        let mut child = spawn_piped(
+            Command::new(CRANECTL)
+                .arg("run")
+                .args(["--prefix", &prefix])
+                .args(args)
+                .envs(env.iter().copied()),
+        );
         let read = |mut s: Box<dyn Read + Send>| {
             std::thread::spawn(move || {
                 let mut text = String::new();

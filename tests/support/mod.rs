@@ -67,14 +67,7 @@ impl Procs {
         args: &[&str],
         env: &[(&str, &str)],
     ) -> usize {
-        let child = Command::new(bin)
-            .args(args)
-            .envs(env.iter().copied())
-            .stdin(Stdio::null())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .expect("process starts");
+        let child = spawn_piped(Command::new(bin).args(args).envs(env.iter().copied()));
         self.0.push((name, child));
         self.0.len() - 1
     }
@@ -98,16 +91,18 @@ impl Procs {
     /// SIGTERM process `i`, wait for it, check that it exited 0, and return the JSON
     /// line it printed on stdout (its report).
     pub fn terminate(&mut self, i: usize) -> serde_json::Value {
+        self.terminate_with_stderr(i).0
+    }
+
+    /// [`Procs::terminate`], with what the process wrote on stderr.
+    pub fn terminate_with_stderr(&mut self, i: usize) -> (serde_json::Value, String) {
         self.signal(i, nix::sys::signal::Signal::SIGTERM);
         let (_, child) = self.0.remove(i);
         let out = child.wait_with_output().unwrap();
-        assert_eq!(
-            out.status.code(),
-            Some(0),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        serde_json::from_str(String::from_utf8_lossy(&out.stdout).trim()).unwrap()
+        let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+        assert_eq!(out.status.code(), Some(0), "{stderr}");
+        let report = serde_json::from_str(String::from_utf8_lossy(&out.stdout).trim()).unwrap();
+        (report, stderr)
     }
 }
 
@@ -252,4 +247,14 @@ pub fn fake_library() -> PathBuf {
         .into_iter()
         .find(|p| p.exists())
         .expect("libgts_fake.so: `cargo test --workspace` builds it (cargo build -p gts-fake)")
+}
+
+/// Start `command` with no stdin and its stdout and stderr piped to the test.
+pub fn spawn_piped(command: &mut Command) -> Child {
+    command
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("process starts")
 }

@@ -36,12 +36,6 @@ pub enum Failure {
     /// (exit code 2).
     #[error(transparent)]
     Config(#[from] ConfigError),
-    /// The rig's iceoryx2 services or ports could not be opened (exit code 1).
-    #[error(transparent)]
-    Ipc(#[from] crane_ipc::IpcError),
-    /// A port failed while in use (exit code 1).
-    #[error(transparent)]
-    Port(#[from] crane_ipc::PortError),
     /// Scoring a move, or reading a run file (exit code 2 for the user's input).
     #[error(transparent)]
     Runs(#[from] crane_runs::RunsError),
@@ -63,11 +57,7 @@ impl Failure {
             Failure::Input(_) | Failure::Config(_) => 2,
             Failure::Runs(e) if e.is_input() => 2,
             Failure::Rig(e) if e.is_input() => 2,
-            Failure::Runtime(_)
-            | Failure::Ipc(_)
-            | Failure::Port(_)
-            | Failure::Runs(_)
-            | Failure::Rig(_) => 1,
+            Failure::Runtime(_) | Failure::Runs(_) | Failure::Rig(_) => 1,
         }
     }
 }
