@@ -12,16 +12,23 @@
 //! [`Gts::load`] takes an explicit path and checks that `GT_Open` and every other symbol
 //! exist, so loading the wrong one is a clear error, not a crash.
 //!
+//! The functions the driver uses are listed once, in [`symbols`], with their C
+//! declarations and Rust signatures.
+//!
 //! The project builds and its tests run without the board: `crates/gts-fake` exports the
-//! same symbols (a test fixture whose "hardware" is the plant model).
+//! same symbols (a test fixture whose "hardware" is the plant model), checked against
+//! that same list.
 
 // Calling into a C library through function pointers is unsafe by nature; it is
 // confined to this crate, each call with its safety argument.
 #![allow(unsafe_code)]
 
 use std::ffi::CString;
-use std::os::raw::{c_char, c_double, c_long, c_short, c_ulong};
+use std::os::raw::{c_long, c_short, c_ulong};
 use std::path::{Path, PathBuf};
+
+pub mod symbols;
+pub use symbols::{Functions, Symbol};
 
 /// Bits of the axis status word (`GT_GetSts`).
 pub mod status {
@@ -141,58 +148,13 @@ impl GtsError {
 // uses `long` for status words and encoder positions).
 const _: () = assert!(size_of::<c_long>() == 8 && size_of::<c_ulong>() == 8);
 
-type FnOpen = unsafe extern "C" fn(c_short, c_short) -> c_short;
-type FnVoid = unsafe extern "C" fn() -> c_short;
-type FnLoadConfig = unsafe extern "C" fn(*mut c_char) -> c_short;
-type FnAxisCount = unsafe extern "C" fn(c_short, c_short) -> c_short;
-type FnAxis = unsafe extern "C" fn(c_short) -> c_short;
-type FnEnc = unsafe extern "C" fn(c_short, *mut c_double, c_short, *mut c_ulong) -> c_short;
-type FnSetEncPos = unsafe extern "C" fn(c_short, c_long) -> c_short;
-type FnSetDac = unsafe extern "C" fn(c_short, *mut c_short, c_short) -> c_short;
-type FnGetSts = unsafe extern "C" fn(c_short, *mut c_long, c_short, *mut c_ulong) -> c_short;
-type FnStop = unsafe extern "C" fn(c_long, c_long) -> c_short;
-type FnGetDi = unsafe extern "C" fn(c_short, *mut c_long) -> c_short;
-type FnSetDoBit = unsafe extern "C" fn(c_short, c_short, c_short) -> c_short;
-
-/// Every function the driver uses, resolved at start-up.
-pub const SYMBOLS: [&str; 16] = [
-    "GT_Open",
-    "GT_Close",
-    "GT_Reset",
-    "GT_LoadConfig",
-    "GT_ClrSts",
-    "GT_AxisOn",
-    "GT_AxisOff",
-    "GT_GetEncPos",
-    "GT_GetEncVel",
-    "GT_SetEncPos",
-    "GT_ZeroPos",
-    "GT_SetDac",
-    "GT_GetSts",
-    "GT_Stop",
-    "GT_GetDi",
-    "GT_SetDoBit",
-];
+/// Every function the driver uses, resolved at start-up (the names of [`Symbol::ALL`]).
+pub const SYMBOLS: [&str; Symbol::COUNT] = Symbol::NAMES;
 
 /// The loaded vendor library with every function resolved.
 pub struct Gts {
     path: PathBuf,
-    open: FnOpen,
-    close: FnVoid,
-    reset: FnVoid,
-    load_config: FnLoadConfig,
-    clr_sts: FnAxisCount,
-    axis_on: FnAxis,
-    axis_off: FnAxis,
-    get_enc_pos: FnEnc,
-    get_enc_vel: FnEnc,
-    set_enc_pos: FnSetEncPos,
-    zero_pos: FnAxisCount,
-    set_dac: FnSetDac,
-    get_sts: FnGetSts,
-    stop: FnStop,
-    get_di: FnGetDi,
-    set_do_bit: FnSetDoBit,
+    fns: Functions,
     // Last: the function pointers above are valid only while the library is loaded.
     _library: libloading::Library,
 }
@@ -203,26 +165,29 @@ impl std::fmt::Debug for Gts {
     }
 }
 
-fn check(call: &'static str, code: c_short) -> Result<(), GtsError> {
+fn check(call: Symbol, code: c_short) -> Result<(), GtsError> {
     if code == 0 {
         Ok(())
     } else {
-        Err(GtsError::Call { call, code })
+        Err(GtsError::Call {
+            call: call.name(),
+            code,
+        })
     }
 }
 
-fn count(call: &'static str, n: usize) -> Result<c_short, GtsError> {
+fn count(call: Symbol, n: usize) -> Result<c_short, GtsError> {
     match c_short::try_from(n) {
         Ok(c) if c >= 1 => Ok(c),
         _ => Err(GtsError::Argument {
-            call,
+            call: call.name(),
             what: format!("count {n} is not allowed: 1..=32767"),
         }),
     }
 }
 
 impl Gts {
-    /// Load the vendor library at `path` and resolve every function in [`SYMBOLS`].
+    /// Load the vendor library at `path` and resolve every function in [`Symbol::ALL`].
     pub fn load(path: &Path) -> Result<Gts, GtsError> {
         // SAFETY: loading runs the library's initialisers; the path is the one the
         // operator configured for the vendor library, which is what this crate is for.
@@ -230,41 +195,17 @@ impl Gts {
             path: path.to_path_buf(),
             reason: e.to_string(),
         })?;
-        fn get<T: Copy>(
-            library: &libloading::Library,
-            path: &Path,
-            symbol: &'static str,
-        ) -> Result<T, GtsError> {
-            let name = format!("{symbol}\0");
-            // SAFETY: `T` is the function type of `symbol` in the vendor's header; the
-            // pointer is copied out and used only while `library` is alive (it is kept
-            // in the same `Gts`).
-            unsafe { library.get::<T>(name.as_bytes()) }
-                .map(|s| *s)
-                .map_err(|_| GtsError::MissingSymbol {
-                    path: path.to_path_buf(),
-                    symbol,
-                })
-        }
-        let p = path;
+        // SAFETY: the library at the configured path is the vendor's, whose header
+        // gives each function the type `Functions` has for it; the pointers are used
+        // only while `library` is alive (it is kept in the same `Gts`).
+        let fns =
+            unsafe { Functions::resolve(&library) }.map_err(|symbol| GtsError::MissingSymbol {
+                path: path.to_path_buf(),
+                symbol: symbol.name(),
+            })?;
         Ok(Gts {
             path: path.to_path_buf(),
-            open: get(&library, p, "GT_Open")?,
-            close: get(&library, p, "GT_Close")?,
-            reset: get(&library, p, "GT_Reset")?,
-            load_config: get(&library, p, "GT_LoadConfig")?,
-            clr_sts: get(&library, p, "GT_ClrSts")?,
-            axis_on: get(&library, p, "GT_AxisOn")?,
-            axis_off: get(&library, p, "GT_AxisOff")?,
-            get_enc_pos: get(&library, p, "GT_GetEncPos")?,
-            get_enc_vel: get(&library, p, "GT_GetEncVel")?,
-            set_enc_pos: get(&library, p, "GT_SetEncPos")?,
-            zero_pos: get(&library, p, "GT_ZeroPos")?,
-            set_dac: get(&library, p, "GT_SetDac")?,
-            get_sts: get(&library, p, "GT_GetSts")?,
-            stop: get(&library, p, "GT_Stop")?,
-            get_di: get(&library, p, "GT_GetDi")?,
-            set_do_bit: get(&library, p, "GT_SetDoBit")?,
+            fns,
             _library: library,
         })
     }
@@ -277,75 +218,75 @@ impl Gts {
     /// `GT_Open(channel, param)`; usually `(0, 1)`.
     pub fn open(&self, channel: i16, param: i16) -> Result<(), GtsError> {
         // SAFETY: plain values in, a code out.
-        check("GT_Open", unsafe { (self.open)(channel, param) })
+        check(Symbol::Open, unsafe { (self.fns.open)(channel, param) })
     }
 
     /// `GT_Close()`.
     pub fn close(&self) -> Result<(), GtsError> {
         // SAFETY: no arguments.
-        check("GT_Close", unsafe { (self.close)() })
+        check(Symbol::Close, unsafe { (self.fns.close)() })
     }
 
     /// `GT_Reset()`.
     pub fn reset(&self) -> Result<(), GtsError> {
         // SAFETY: no arguments.
-        check("GT_Reset", unsafe { (self.reset)() })
+        check(Symbol::Reset, unsafe { (self.fns.reset)() })
     }
 
     /// `GT_LoadConfig(file)`: the board configuration written by the vendor's tool.
     pub fn load_config(&self, file: &Path) -> Result<(), GtsError> {
         let c =
             CString::new(file.as_os_str().as_encoded_bytes()).map_err(|_| GtsError::Argument {
-                call: "GT_LoadConfig",
+                call: Symbol::LoadConfig.name(),
                 what: format!("{} contains a NUL byte", file.display()),
             })?;
         let raw = c.into_raw();
         // SAFETY: `raw` is a NUL-terminated string owned here for the call; the header
         // declares `char *` but the library only reads it.
-        let code = unsafe { (self.load_config)(raw) };
+        let code = unsafe { (self.fns.load_config)(raw) };
         // SAFETY: `raw` came from `CString::into_raw` above and is reclaimed once.
         drop(unsafe { CString::from_raw(raw) });
-        check("GT_LoadConfig", code)
+        check(Symbol::LoadConfig, code)
     }
 
     /// `GT_ClrSts(axis, count)`.
     pub fn clr_sts(&self, axis: i16, count: i16) -> Result<(), GtsError> {
         // SAFETY: plain values.
-        check("GT_ClrSts", unsafe { (self.clr_sts)(axis, count) })
+        check(Symbol::ClrSts, unsafe { (self.fns.clr_sts)(axis, count) })
     }
 
     /// `GT_AxisOn(axis)`: servo on.
     pub fn axis_on(&self, axis: i16) -> Result<(), GtsError> {
         // SAFETY: plain values.
-        check("GT_AxisOn", unsafe { (self.axis_on)(axis) })
+        check(Symbol::AxisOn, unsafe { (self.fns.axis_on)(axis) })
     }
 
     /// `GT_AxisOff(axis)`: servo off.
     pub fn axis_off(&self, axis: i16) -> Result<(), GtsError> {
         // SAFETY: plain values.
-        check("GT_AxisOff", unsafe { (self.axis_off)(axis) })
+        check(Symbol::AxisOff, unsafe { (self.fns.axis_off)(axis) })
     }
 
     /// `GT_GetEncPos(first, out, out.len(), &clock)`: counts of `out.len()` encoders
     /// from `first`, and the board's clock.
     pub fn enc_pos(&self, first: i16, out: &mut [f64]) -> Result<u64, GtsError> {
-        let n = count("GT_GetEncPos", out.len())?;
+        let n = count(Symbol::GetEncPos, out.len())?;
         let mut clock: c_ulong = 0;
         // SAFETY: `out` holds `n` doubles and `clock` one unsigned long, both writable
         // for the call.
-        check("GT_GetEncPos", unsafe {
-            (self.get_enc_pos)(first, out.as_mut_ptr(), n, &mut clock)
+        check(Symbol::GetEncPos, unsafe {
+            (self.fns.get_enc_pos)(first, out.as_mut_ptr(), n, &mut clock)
         })?;
         Ok(clock)
     }
 
     /// `GT_GetEncVel(first, out, out.len(), &clock)`: counts per millisecond.
     pub fn enc_vel(&self, first: i16, out: &mut [f64]) -> Result<u64, GtsError> {
-        let n = count("GT_GetEncVel", out.len())?;
+        let n = count(Symbol::GetEncVel, out.len())?;
         let mut clock: c_ulong = 0;
         // SAFETY: as in `enc_pos`.
-        check("GT_GetEncVel", unsafe {
-            (self.get_enc_vel)(first, out.as_mut_ptr(), n, &mut clock)
+        check(Symbol::GetEncVel, unsafe {
+            (self.fns.get_enc_vel)(first, out.as_mut_ptr(), n, &mut clock)
         })?;
         Ok(clock)
     }
@@ -353,49 +294,49 @@ impl Gts {
     /// `GT_SetEncPos(encoder, value)`.
     pub fn set_enc_pos(&self, encoder: i16, value: i64) -> Result<(), GtsError> {
         // SAFETY: plain values (`c_long` is 64 bits on the 64-bit Linux we build for).
-        check("GT_SetEncPos", unsafe {
-            (self.set_enc_pos)(encoder, value)
+        check(Symbol::SetEncPos, unsafe {
+            (self.fns.set_enc_pos)(encoder, value)
         })
     }
 
     /// `GT_ZeroPos(axis, count)`.
     pub fn zero_pos(&self, axis: i16, count: i16) -> Result<(), GtsError> {
         // SAFETY: plain values.
-        check("GT_ZeroPos", unsafe { (self.zero_pos)(axis, count) })
+        check(Symbol::ZeroPos, unsafe { (self.fns.zero_pos)(axis, count) })
     }
 
     /// `GT_SetDac(first, values, values.len())`.
     pub fn set_dac(&self, first: i16, values: &[i16]) -> Result<(), GtsError> {
-        let n = count("GT_SetDac", values.len())?;
+        let n = count(Symbol::SetDac, values.len())?;
         let mut buf = [0 as c_short; 8];
         let Some(dst) = buf.get_mut(..values.len()) else {
             return Err(GtsError::Argument {
-                call: "GT_SetDac",
+                call: Symbol::SetDac.name(),
                 what: format!("{} DACs at once is not allowed: 1..=8", values.len()),
             });
         };
         dst.copy_from_slice(values);
         // SAFETY: `buf` holds at least `n` shorts; the header declares `short *` but
         // the library only reads them.
-        check("GT_SetDac", unsafe {
-            (self.set_dac)(first, buf.as_mut_ptr(), n)
+        check(Symbol::SetDac, unsafe {
+            (self.fns.set_dac)(first, buf.as_mut_ptr(), n)
         })
     }
 
     /// `GT_GetSts(first, out, out.len(), &clock)`: status words ([`status`]).
     pub fn sts(&self, first: i16, out: &mut [i64]) -> Result<u64, GtsError> {
-        let n = count("GT_GetSts", out.len())?;
+        let n = count(Symbol::GetSts, out.len())?;
         let mut buf = [0 as c_long; 8];
         let Some(dst) = buf.get_mut(..out.len()) else {
             return Err(GtsError::Argument {
-                call: "GT_GetSts",
+                call: Symbol::GetSts.name(),
                 what: format!("{} axes at once is not allowed: 1..=8", out.len()),
             });
         };
         let mut clock: c_ulong = 0;
         // SAFETY: `dst` holds `n` longs and `clock` one unsigned long, writable.
-        check("GT_GetSts", unsafe {
-            (self.get_sts)(first, dst.as_mut_ptr(), n, &mut clock)
+        check(Symbol::GetSts, unsafe {
+            (self.fns.get_sts)(first, dst.as_mut_ptr(), n, &mut clock)
         })?;
         for (o, v) in out.iter_mut().zip(dst.iter()) {
             *o = *v;
@@ -408,22 +349,24 @@ impl Gts {
     pub fn stop(&self, mask: i64, emergency: bool) -> Result<(), GtsError> {
         let option = if emergency { mask } else { 0 };
         // SAFETY: plain values.
-        check("GT_Stop", unsafe { (self.stop)(mask, option) })
+        check(Symbol::Stop, unsafe { (self.fns.stop)(mask, option) })
     }
 
     /// `GT_GetDi(kind, &value)` ([`di`]): one bit per axis or input.
     pub fn di(&self, kind: i16) -> Result<i64, GtsError> {
         let mut value: c_long = 0;
         // SAFETY: `value` is one writable long.
-        check("GT_GetDi", unsafe { (self.get_di)(kind, &mut value) })?;
+        check(Symbol::GetDi, unsafe {
+            (self.fns.get_di)(kind, &mut value)
+        })?;
         Ok(value)
     }
 
     /// `GT_SetDoBit(kind, index, value)` ([`dout`]).
     pub fn set_do_bit(&self, kind: i16, index: i16, value: i16) -> Result<(), GtsError> {
         // SAFETY: plain values.
-        check("GT_SetDoBit", unsafe {
-            (self.set_do_bit)(kind, index, value)
+        check(Symbol::SetDoBit, unsafe {
+            (self.fns.set_do_bit)(kind, index, value)
         })
     }
 }
@@ -453,7 +396,7 @@ mod tests {
         ] {
             assert!(meaning(code).starts_with(words), "{code}");
             let e = GtsError::Call {
-                call: "GT_GetSts",
+                call: Symbol::GetSts.name(),
                 code,
             };
             assert!(

@@ -4,96 +4,9 @@ use std::os::unix::fs::MetadataExt;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-/// The exported functions, for failure injection (`fail.NAME = code`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Func {
-    /// `GT_Open`.
-    Open,
-    /// `GT_Close`.
-    Close,
-    /// `GT_Reset`.
-    Reset,
-    /// `GT_LoadConfig`.
-    LoadConfig,
-    /// `GT_ClrSts`.
-    ClrSts,
-    /// `GT_AxisOn`.
-    AxisOn,
-    /// `GT_AxisOff`.
-    AxisOff,
-    /// `GT_GetEncPos`.
-    GetEncPos,
-    /// `GT_GetEncVel`.
-    GetEncVel,
-    /// `GT_SetEncPos`.
-    SetEncPos,
-    /// `GT_ZeroPos`.
-    ZeroPos,
-    /// `GT_SetDac`.
-    SetDac,
-    /// `GT_GetSts`.
-    GetSts,
-    /// `GT_Stop`.
-    Stop,
-    /// `GT_GetDi`.
-    GetDi,
-    /// `GT_SetDoBit`.
-    SetDoBit,
-}
-
-impl Func {
-    /// Every function, in the order of [`Func::NAMES`].
-    pub const ALL: [Func; 16] = [
-        Func::Open,
-        Func::Close,
-        Func::Reset,
-        Func::LoadConfig,
-        Func::ClrSts,
-        Func::AxisOn,
-        Func::AxisOff,
-        Func::GetEncPos,
-        Func::GetEncVel,
-        Func::SetEncPos,
-        Func::ZeroPos,
-        Func::SetDac,
-        Func::GetSts,
-        Func::Stop,
-        Func::GetDi,
-        Func::SetDoBit,
-    ];
-
-    /// The exported symbol names, in the order of [`Func::ALL`].
-    pub const NAMES: [&'static str; 16] = [
-        "GT_Open",
-        "GT_Close",
-        "GT_Reset",
-        "GT_LoadConfig",
-        "GT_ClrSts",
-        "GT_AxisOn",
-        "GT_AxisOff",
-        "GT_GetEncPos",
-        "GT_GetEncVel",
-        "GT_SetEncPos",
-        "GT_ZeroPos",
-        "GT_SetDac",
-        "GT_GetSts",
-        "GT_Stop",
-        "GT_GetDi",
-        "GT_SetDoBit",
-    ];
-
-    /// The exported symbol name.
-    pub fn name(self) -> &'static str {
-        Func::NAMES[self as usize]
-    }
-
-    fn from_name(name: &str) -> Option<Func> {
-        Func::NAMES
-            .iter()
-            .position(|n| *n == name)
-            .map(|i| Func::ALL[i])
-    }
-}
+/// The exported functions, for failure injection (`fail.NAME = code`): the driver's own
+/// list, so that the fake names exactly the functions the driver resolves.
+pub use crane_gts400::Symbol as Func;
 
 /// How often the control file is re-read even when its metadata looks unchanged (file
 /// times have a coarse granularity).
@@ -116,7 +29,7 @@ pub struct Control {
     pub following_error: bool,
     /// The payload kick: a change of this value adds it to the swing rate once.
     pub kick_omega_rad_per_s: f64,
-    fails: [i16; 16],
+    fails: [i16; Func::COUNT],
 }
 
 impl Control {
@@ -129,7 +42,7 @@ impl Control {
         alarm: false,
         following_error: false,
         kick_omega_rad_per_s: 0.0,
-        fails: [0; 16],
+        fails: [0; Func::COUNT],
     };
 
     /// The code `func` is made to return (0: none).
@@ -180,7 +93,7 @@ impl Control {
         self.alarm = false;
         self.following_error = false;
         self.kick_omega_rad_per_s = 0.0;
-        self.fails = [0; 16];
+        self.fails = [0; Func::COUNT];
         for (n, line) in text.lines().enumerate() {
             if let Err(e) = self.apply_line(line)
                 && warn

@@ -14,24 +14,9 @@
 //! success. Indices of axes, encoders and DACs start at 1. C's `long` is
 //! `std::os::raw::c_long` (8 bytes on 64-bit Linux).
 //!
-//! ```c
-//! short GT_Open(short channel, short param);
-//! short GT_Close(void);
-//! short GT_Reset(void);
-//! short GT_LoadConfig(char *file);
-//! short GT_ClrSts(short axis, short count);
-//! short GT_AxisOn(short axis);
-//! short GT_AxisOff(short axis);
-//! short GT_GetEncPos(short encoder, double *value, short count, unsigned long *clock);
-//! short GT_GetEncVel(short encoder, double *value, short count, unsigned long *clock);
-//! short GT_SetEncPos(short encoder, long value);
-//! short GT_ZeroPos(short axis, short count);
-//! short GT_SetDac(short dac, short *value, short count);
-//! short GT_GetSts(short axis, long *status, short count, unsigned long *clock);
-//! short GT_Stop(long mask, long option);
-//! short GT_GetDi(short type, long *value);
-//! short GT_SetDoBit(short type, short index, short value);
-//! ```
+//! The functions and their C declarations are the driver's list,
+//! [`crane_gts400::Symbol`]; [`EXPORTS`] holds this library's exports as the driver's
+//! table of them, so an export missing here or declared otherwise does not compile.
 //!
 //! Return codes: 0 ok; 1 execute failed ([`EXECUTE_FAILED`]: a bad configuration at
 //! `GT_Open`, an unreadable `GT_LoadConfig` file, a panic inside the fake); 7 bad
@@ -192,6 +177,7 @@ use std::time::Instant;
 use board::Board;
 use config::Config;
 use control::{Control, Func};
+use crane_gts400::Functions;
 
 // The exports are for 64-bit Linux, where C's `long` is 64 bits like the `i64` inside.
 const _: () = assert!(size_of::<c_long>() == 8 && size_of::<c_ulong>() == 8);
@@ -237,6 +223,29 @@ const DO_SERVO_ENABLE: c_short = 10;
 const DO_ALARM_CLEAR: c_short = 11;
 /// `GT_SetDoBit` type: general outputs.
 const DO_GENERAL: c_short = 12;
+
+/// This library's exports as the driver's table of the vendor functions. Nothing calls
+/// through it: it is there so that the compiler checks every function the driver
+/// resolves against the export of that name here, field by field and type by type (the
+/// tests load the built library with the driver to check the exported names).
+pub const EXPORTS: Functions = Functions {
+    open: GT_Open,
+    close: GT_Close,
+    reset: GT_Reset,
+    load_config: GT_LoadConfig,
+    clr_sts: GT_ClrSts,
+    axis_on: GT_AxisOn,
+    axis_off: GT_AxisOff,
+    get_enc_pos: GT_GetEncPos,
+    get_enc_vel: GT_GetEncVel,
+    set_enc_pos: GT_SetEncPos,
+    zero_pos: GT_ZeroPos,
+    set_dac: GT_SetDac,
+    get_sts: GT_GetSts,
+    stop: GT_Stop,
+    get_di: GT_GetDi,
+    set_do_bit: GT_SetDoBit,
+};
 
 /// The process-global fake: control file, board (when open) and log.
 struct Fake {

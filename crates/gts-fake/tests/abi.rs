@@ -618,17 +618,21 @@ fn clocks_count_milliseconds_since_open() {
     assert_eq!(GT_Close(), 0);
 }
 
+/// The built `libgts_fake.so`, next to the test binary.
+fn built_library() -> PathBuf {
+    let exe = std::env::current_exe().unwrap();
+    let deps = exe.parent().unwrap();
+    [deps.join("libgts_fake.so"), deps.join("../libgts_fake.so")]
+        .into_iter()
+        .find(|p| p.exists())
+        .expect("libgts_fake.so next to the test binary")
+}
+
 #[test]
 fn the_shared_library_exports_every_symbol() {
     let _s = Scenario::new("dlopen", None);
-    let exe = std::env::current_exe().unwrap();
-    let deps = exe.parent().unwrap();
-    let lib = [deps.join("libgts_fake.so"), deps.join("../libgts_fake.so")]
-        .into_iter()
-        .find(|p| p.exists())
-        .expect("libgts_fake.so next to the test binary");
     // SAFETY: the library is this crate's own cdylib; its initialisers are Rust's.
-    let lib = unsafe { libloading::Library::new(&lib) }.unwrap();
+    let lib = unsafe { libloading::Library::new(built_library()) }.unwrap();
     for name in control::Func::NAMES {
         // SAFETY: only the address is looked up.
         let sym = unsafe { lib.get::<*const ()>(name.as_bytes()) };
@@ -649,4 +653,19 @@ fn the_shared_library_exports_every_symbol() {
         assert_eq!(v, [0.0, 0.0]);
         assert_eq!(close(), 0);
     }
+}
+
+/// The driver's own loader resolves, from the built library, every function it needs
+/// (by the driver's list, under the C names): an export the fake drops or renames fails
+/// here, named by `MissingSymbol`. Then one call through the driver reaches the fake.
+#[test]
+fn the_driver_resolves_every_function_it_needs_from_the_shared_library() {
+    let _s = Scenario::new("driver", None);
+    let gts = crane_gts400::Gts::load(&built_library()).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(gts.close().unwrap_err().code(), Some(OPEN_FAILED));
+    gts.open(0, 1).unwrap();
+    let mut v = [SENTINEL; 2];
+    gts.enc_pos(1, &mut v).unwrap();
+    assert_eq!(v, [0.0, 0.0]);
+    gts.close().unwrap();
 }
