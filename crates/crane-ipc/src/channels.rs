@@ -45,6 +45,9 @@
 //! Service names are `<prefix>/<channel>`: tests and two rigs on one machine use
 //! different prefixes and never share a channel.
 
+// The errors were defined here; `crane_ipc::channels::IpcError` and the like still name
+// them.
+pub use crate::errors::{EventError, Iceoryx2Error, IpcError, PortError};
 use crate::samples::{
     CommandSample, RequestSample, SensorSample, SetpointSample, StatusSample, SupervisorSample,
 };
@@ -53,13 +56,13 @@ use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::{Publisher, PublisherCreateError};
 use iceoryx2::port::subscriber::Subscriber;
-use iceoryx2::port::{LoanError, ReceiveError, SendError};
 use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::event::PortFactory as EventFactory;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFactory;
 use nix::errno::Errno;
 use nix::poll::{PollFd, PollFlags, ppoll};
 use nix::sys::time::TimeSpec;
+use std::error::Error;
 use std::fmt::Debug;
 use std::os::fd::BorrowedFd;
 use std::time::Duration;
@@ -146,7 +149,7 @@ impl Notify {
         self.port
             .notify()
             .map(|_| ())
-            .map_err(|_| PortError::Event(self.event))
+            .map_err(|e| PortError::Event(self.event, EventError::Notify(e)))
     }
 }
 
@@ -177,7 +180,7 @@ impl Listen {
         let ready = match ppoll(&mut fds, Some(TimeSpec::from_duration(timeout)), None) {
             Ok(n) => n > 0,
             Err(Errno::EINTR) => false,
-            Err(_) => return Err(PortError::Event(self.event)),
+            Err(e) => return Err(PortError::Event(self.event, EventError::Poll(e))),
         };
         if !ready {
             return Ok(false);
@@ -185,7 +188,7 @@ impl Listen {
         let mut woke = false;
         self.port
             .try_wait(|_| woke = true)
-            .map_err(|_| PortError::Event(self.event))?;
+            .map_err(|e| PortError::Event(self.event, EventError::Collect(e)))?;
         Ok(woke)
     }
 
@@ -195,7 +198,7 @@ impl Listen {
         self.port
             .try_wait(|_| {})
             .map(|_| ())
-            .map_err(|_| PortError::Event(self.event))
+            .map_err(|e| PortError::Event(self.event, EventError::Collect(e)))
     }
 }
 
@@ -268,107 +271,6 @@ pub const SENSOR_READY: &str = "sensor-ready";
 /// Event `answer`: a command or verdict is there.
 pub const ANSWER: &str = "answer";
 
-/// What can go wrong opening or using the channels.
-#[derive(Debug, thiserror::Error)]
-pub enum IpcError {
-    /// The service prefix does not make a valid iceoryx2 service name.
-    #[error("service name {name:?} is not valid: {reason}")]
-    Name {
-        /// The name.
-        name: String,
-        /// Why.
-        reason: String,
-    },
-    /// The iceoryx2 node could not be created.
-    #[error(
-        "cannot create the iceoryx2 node {node:?}: {reason} (is iceoryx2's root {} writable, and owned by this user? `cranectl doctor` checks)",
-        iceoryx2_root()
-    )]
-    Node {
-        /// The node name.
-        node: String,
-        /// Why.
-        reason: String,
-    },
-    /// The iceoryx2 configuration file named by `runtime.iceoryx2_config` could not be used.
-    #[error("runtime.iceoryx2_config = {path:?}: {reason}")]
-    Iceoryx2Config {
-        /// The file.
-        path: String,
-        /// Why.
-        reason: String,
-    },
-    /// A service could not be opened or created.
-    #[error("cannot open the iceoryx2 service {service:?}: {reason}")]
-    Service {
-        /// The service name.
-        service: String,
-        /// Why.
-        reason: String,
-    },
-    /// A port could not be created.
-    #[error("cannot create a {port} on {service:?}: {reason}")]
-    Port {
-        /// "publisher", "subscriber", ...
-        port: &'static str,
-        /// The service name.
-        service: String,
-        /// Why.
-        reason: String,
-    },
-    /// An observer was refused: only the slots kept for the safety chain are left.
-    #[error(
-        "{service:?} has {connected} {ports}: observers may take {allowed} of its {max} slots (the other {reserved} are kept for the I/O process, controller, supervisor and the operator's `cranectl run`, `estop` and `reset`); stop a logger, monitor or bridge first"
-    )]
-    ObserverLimit {
-        /// The service name.
-        service: String,
-        /// `"subscribers"` or `"publishers"`.
-        ports: &'static str,
-        /// Ports of that kind connected now.
-        connected: usize,
-        /// Slots observers may take.
-        allowed: usize,
-        /// All slots.
-        max: usize,
-        /// Slots kept for the safety chain.
-        reserved: usize,
-    },
-    /// The single publisher of a channel is already taken by a live process.
-    #[error(
-        "{service:?} already has its publisher: {holder}. Only one may run per rig: stop it first, or give this one another runtime.service_prefix"
-    )]
-    AlreadyPublished {
-        /// The service name.
-        service: String,
-        /// Who holds it (process name and pid when known).
-        holder: String,
-    },
-}
-
-/// A failure on the per-tick path: which channel and what; `Copy`, no allocation.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
-pub enum PortError {
-    /// No sample slot could be loaned.
-    #[error("{0}: cannot loan a sample: {1:?}")]
-    Loan(&'static str, LoanError),
-    /// A sample could not be sent.
-    #[error("{0}: cannot send: {1:?}")]
-    Send(&'static str, SendError),
-    /// Samples could not be received.
-    #[error("{0}: cannot receive: {1:?}")]
-    Receive(&'static str, ReceiveError),
-    /// An event could not be sent or waited for.
-    #[error("{0}: event failed")]
-    Event(&'static str),
-    /// New subscribers could not be connected.
-    #[error("{0}: cannot connect new subscribers: {1:?}")]
-    Connections(
-        &'static str,
-        iceoryx2::port::update_connections::ConnectionFailure,
-    ),
-}
-
 /// One publish-subscribe channel of a rig.
 pub struct Channel<T: Debug + ZeroCopySend + 'static> {
     spec: ChannelSpec,
@@ -406,7 +308,7 @@ impl<T: Debug + Copy + ZeroCopySend + 'static> Channel<T> {
                     Err(IpcError::Port {
                         port: "publisher",
                         service: self.service_name.clone(),
-                        reason: format!("{e:?}"),
+                        source: Box::new(e),
                     })
                 }
             }
@@ -428,7 +330,7 @@ impl<T: Debug + Copy + ZeroCopySend + 'static> Channel<T> {
             .map_err(|e| IpcError::Port {
                 port: "subscriber",
                 service: self.service_name.clone(),
-                reason: format!("{e:?}"),
+                source: Box::new(e),
             })
     }
 
@@ -501,7 +403,7 @@ impl Event {
             .map_err(|e| IpcError::Port {
                 port: "notifier",
                 service: self.service_name.clone(),
-                reason: format!("{e:?}"),
+                source: Box::new(e),
             })
     }
 
@@ -517,7 +419,7 @@ impl Event {
             .map_err(|e| IpcError::Port {
                 port: "listener",
                 service: self.service_name.clone(),
-                reason: format!("{e:?}"),
+                source: Box::new(e),
             })
     }
 }
@@ -525,24 +427,27 @@ impl Event {
 /// Open or create a service. Two processes starting at once may both try to create it;
 /// the loser sees it half-created for a moment, so this retries briefly (0.5 s) before
 /// giving up with the last error.
-fn retrying<F, E: Debug>(
+fn retrying<F, E: Error + Send + Sync + 'static>(
     service_name: &str,
     mut open: impl FnMut() -> Result<F, E>,
 ) -> Result<F, IpcError> {
-    let mut last = String::new();
-    for _ in 0..50 {
+    const ATTEMPTS: u32 = 50;
+    let mut attempt = 1;
+    loop {
         match open() {
             Ok(factory) => return Ok(factory),
-            Err(e) => {
-                last = format!("{e:?}");
+            Err(e) if attempt == ATTEMPTS => {
+                return Err(IpcError::Service {
+                    service: service_name.to_string(),
+                    source: Box::new(e),
+                });
+            }
+            Err(_) => {
+                attempt += 1;
                 std::thread::sleep(Duration::from_millis(10));
             }
         }
     }
-    Err(IpcError::Service {
-        service: service_name.to_string(),
-        reason: last,
-    })
 }
 
 /// The directory where iceoryx2 keeps its state (nodes, services, sockets), from the
@@ -556,19 +461,18 @@ pub fn iceoryx2_root() -> String {
 /// cannot switch, and this says so instead of going on with the wrong one.
 pub fn use_iceoryx2_config(path: &std::path::Path) -> Result<(), IpcError> {
     let shown = path.display().to_string();
-    let fail = |reason: String| IpcError::Iceoryx2Config {
+    let fail = |doing: &'static str, source: Iceoryx2Error| IpcError::Iceoryx2Config {
         path: shown.clone(),
-        reason,
+        doing,
+        source,
     };
     let file =
-        FilePath::new(shown.as_bytes()).map_err(|e| fail(format!("not a valid path: {e:?}")))?;
-    let wanted = Config::from_file(&file).map_err(|e| fail(format!("cannot be loaded: {e:?}")))?;
+        FilePath::new(shown.as_bytes()).map_err(|e| fail("not a valid path", Box::new(e)))?;
+    let wanted = Config::from_file(&file).map_err(|e| fail("cannot be loaded", Box::new(e)))?;
     let used = Config::setup_global_config_from_file(&file)
-        .map_err(|e| fail(format!("cannot be loaded: {e:?}")))?;
+        .map_err(|e| fail("cannot be loaded", Box::new(e)))?;
     if *used != wanted {
-        return Err(fail(
-            "this process already uses another iceoryx2 configuration".to_string(),
-        ));
+        return Err(IpcError::Iceoryx2ConfigInUse { path: shown });
     }
     Ok(())
 }
@@ -597,7 +501,7 @@ impl Rig {
         let node_name = format!("{process}@{prefix}");
         let name = NodeName::new(&node_name).map_err(|e| IpcError::Name {
             name: node_name.clone(),
-            reason: format!("{e:?}"),
+            source: Box::new(e),
         })?;
         let node = NodeBuilder::new()
             .name(&name)
@@ -605,7 +509,7 @@ impl Rig {
             .create::<Ipc>()
             .map_err(|e| IpcError::Node {
                 node: node_name.clone(),
-                reason: format!("{e:?}"),
+                source: e,
             })?;
         let state = node.try_cleanup_dead_nodes();
         let cleanup = Cleanup {
@@ -641,7 +545,7 @@ impl Rig {
         let service_name = self.service_name(channel);
         let name = ServiceName::new(&service_name).map_err(|e| IpcError::Name {
             name: service_name.clone(),
-            reason: format!("{e:?}"),
+            source: Box::new(e),
         })?;
         Ok((service_name, name))
     }

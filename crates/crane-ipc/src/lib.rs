@@ -2,6 +2,8 @@
 //! iceoryx2 services they travel on (docs/architecture.md, "Channels").
 //!
 //! - [`samples`]: the fixed-size `#[repr(C)]` sample types, versioned by type name.
+//! - [`errors`]: what can go wrong, naming the channel, with iceoryx2's error as the
+//!   source.
 //! - [`protocol`]: the codes the samples carry, as enums decoded at the boundary.
 //! - [`channels`]: [`Rig`], one process's handle on the services of one rig, opened
 //!   with one set of deliberately chosen settings; its ports know their channel, and
@@ -9,12 +11,14 @@
 //!   per-tick path (allocation-free, errors as values that name the channel).
 
 pub mod channels;
+pub mod errors;
 pub mod protocol;
 pub mod samples;
 
 pub use channels::{
-    Channel, ChannelSpec, Cleanup, Event, Ipc, IpcError, Listen, Notify, PortError, Pub, Rig, Sub,
-    iceoryx2_root, use_iceoryx2_config,
+    Channel, ChannelSpec, Cleanup, Event, Ipc, Listen, Notify, Pub, Rig, Sub, iceoryx2_root,
+    use_iceoryx2_config,
 };
+pub use errors::{EventError, Iceoryx2Error, IpcError, PortError};
 pub use protocol::{ProcessKind, Reason, RequestKind, SupervisorState, UnknownCode};
 pub use samples::*;

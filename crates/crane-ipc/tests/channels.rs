@@ -192,3 +192,48 @@ fn observers_never_take_the_safety_chains_publisher_slots() {
     let estop = request.publisher(&rig).unwrap();
     drop((observers, chain, monitors, estop));
 }
+
+/// A name iceoryx2 refuses (longer than a node name may be) keeps iceoryx2's own error
+/// as the source, by type, and its words in the message.
+#[test]
+fn a_refused_name_keeps_iceoryx2s_error_as_its_source() {
+    use iceoryx2::prelude::SemanticStringError;
+    let prefix = "x".repeat(1000);
+    let Err(err) = Rig::open(&prefix, "test") else {
+        panic!("a 1000-character node name was accepted");
+    };
+    assert!(matches!(err, IpcError::Name { .. }), "{err:?}");
+    let source = std::error::Error::source(&err).expect("iceoryx2's error as the source");
+    assert_eq!(
+        source.downcast_ref::<SemanticStringError>(),
+        Some(&SemanticStringError::ExceedsMaximumLength)
+    );
+    assert!(err.to_string().contains("ExceedsMaximumLength"), "{err}");
+}
+
+/// A port beyond a channel's slots is refused naming the port and the service, with
+/// iceoryx2's creation error as the source.
+#[test]
+fn a_refused_port_keeps_iceoryx2s_error_as_its_source() {
+    use crane_ipc::channels::MAX_SUBSCRIBERS;
+    use iceoryx2::port::subscriber::SubscriberCreateError;
+    let p = prefix("port-source");
+    let (rig, _) = Rig::open(&p, "test").unwrap();
+    let sensor = rig.sensor().unwrap();
+    let _all: Vec<_> = (0..MAX_SUBSCRIBERS)
+        .map(|_| sensor.subscriber(2).unwrap())
+        .collect();
+    let Err(err) = sensor.subscriber(2) else {
+        panic!("a subscriber beyond the channel's slots was let in");
+    };
+    let text = err.to_string();
+    assert!(
+        text.contains(&format!("cannot create a subscriber on \"{p}/sensor\"")),
+        "{text}"
+    );
+    let source = std::error::Error::source(&err).expect("iceoryx2's error as the source");
+    assert_eq!(
+        source.downcast_ref::<SubscriberCreateError>(),
+        Some(&SubscriberCreateError::ExceedsMaxSupportedSubscribers)
+    );
+}
