@@ -45,6 +45,9 @@ pub enum Failure {
     /// Scoring a move, or reading a run file (exit code 2 for the user's input).
     #[error(transparent)]
     Runs(#[from] crane_runs::RunsError),
+    /// The paper's experiments or the results page (exit code 2 for the user's input).
+    #[error(transparent)]
+    Experiments(#[from] crane_experiments::ExperimentsError),
 }
 
 impl Failure {
@@ -58,7 +61,12 @@ impl Failure {
         match self {
             Failure::Input(_) | Failure::Config(_) => 2,
             Failure::Runs(e) if e.is_input() => 2,
-            Failure::Runtime(_) | Failure::Ipc(_) | Failure::Port(_) | Failure::Runs(_) => 1,
+            Failure::Experiments(e) if e.is_input() => 2,
+            Failure::Runtime(_)
+            | Failure::Ipc(_)
+            | Failure::Port(_)
+            | Failure::Runs(_)
+            | Failure::Experiments(_) => 1,
         }
     }
 }

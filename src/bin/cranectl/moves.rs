@@ -1,15 +1,14 @@
-//! What `sim` and `compare` share: command-line values as layers over the
-//! configuration, the duration check, and one simulated move.
+//! What the commands that make a move share: command-line values as layers over the
+//! configuration, the duration check, and the progress bar of a long simulated move.
 //!
-//! Both commands score a move through [`simulate`], so a `compare` run and a `sim` run
-//! with the same configuration give identical metrics.
+//! `sim` and `compare` simulate through [`crane_experiments::simulate`], so a `compare`
+//! run and a `sim` run with the same configuration give identical metrics.
 
 use crate::Failure;
 use crate::cli::{ControllerArg, OnOff};
 use crane_config::{Config, control_layer};
-use crane_control::Setpoint;
 use crane_metrics::Metrics;
-use crane_simulator::{SimulatedCrane, TickRecord, run_closed_loop};
+use crane_simulator::TickRecord;
 use indicatif::{ProgressBar, ProgressStyle};
 
 /// Ticks between progress-bar updates.
@@ -71,40 +70,47 @@ pub fn ticks(config: &Config, duration_s: f64) -> u64 {
     config.ticks(duration_s)
 }
 
-/// One move of the configured controller on the configured simulated crane, from the
-/// configured initial state to `control.target_m`, for `ticks` control periods, calling
-/// `observe` on every tick. Long runs show a progress bar on a terminal.
+/// One move of the configured controller on the configured simulated crane
+/// ([`crane_experiments::simulate`]), calling `observe` on every tick. Long runs show a
+/// progress bar on a terminal.
 pub fn simulate(
     config: &Config,
     ticks: u64,
     mut observe: impl FnMut(&TickRecord),
 ) -> Result<Metrics, Failure> {
-    let mut controller = config.control.build(&config.source_name)?;
-    let mut crane =
-        SimulatedCrane::new(config.plant_model(), config.plant.initial, &config.sensors);
-    let setpoint = Setpoint {
-        target_m: config.control.target_m,
-    };
-    let progress = (ticks >= PROGRESS_MIN_TICKS).then(|| progress_bar(ticks));
-    let metrics = run_closed_loop(
-        &mut crane,
-        &mut controller,
-        setpoint,
-        ticks,
-        config.metrics.spec,
-        |rec| {
-            observe(rec);
-            if let Some(p) = &progress
-                && rec.tick % PROGRESS_EVERY == 0
-            {
-                p.set_position(rec.tick);
-            }
-        },
-    );
-    if let Some(p) = progress {
-        p.finish_and_clear();
+    let mut progress = Progress::default();
+    Ok(crane_experiments::simulate(config, ticks, |rec| {
+        observe(rec);
+        progress.update(rec.tick, ticks);
+    })?)
+}
+
+/// The progress bar of a long simulated run, driven tick by tick (`sim`, and each run
+/// of `compare`): shown from the first tick of a run of at least
+/// [`PROGRESS_MIN_TICKS`], cleared after its last.
+#[derive(Default)]
+pub struct Progress(Option<ProgressBar>);
+
+impl Progress {
+    /// Tick `tick` of a run of `of` ticks.
+    pub fn update(&mut self, tick: u64, of: u64) {
+        if of < PROGRESS_MIN_TICKS {
+            return;
+        }
+        if tick == 0 {
+            self.0 = Some(progress_bar(of));
+        }
+        if let Some(p) = &self.0
+            && tick.is_multiple_of(PROGRESS_EVERY)
+        {
+            p.set_position(tick);
+        }
+        if tick + 1 == of
+            && let Some(p) = self.0.take()
+        {
+            p.finish_and_clear();
+        }
     }
-    Ok(metrics)
 }
 
 fn progress_bar(ticks: u64) -> ProgressBar {
