@@ -43,6 +43,9 @@ pub enum Failure {
     /// input).
     #[error(transparent)]
     Rig(#[from] crane_rig::RigError),
+    /// The paper's experiments or the results page (exit code 2 for the user's input).
+    #[error(transparent)]
+    Experiments(#[from] crane_experiments::ExperimentsError),
 }
 
 impl Failure {
@@ -57,7 +60,8 @@ impl Failure {
             Failure::Input(_) | Failure::Config(_) => 2,
             Failure::Runs(e) if e.is_input() => 2,
             Failure::Rig(e) if e.is_input() => 2,
-            Failure::Runtime(_) | Failure::Runs(_) | Failure::Rig(_) => 1,
+            Failure::Experiments(e) if e.is_input() => 2,
+            Failure::Runtime(_) | Failure::Runs(_) | Failure::Rig(_) | Failure::Experiments(_) => 1,
         }
     }
 }
