@@ -44,6 +44,10 @@ pub enum Failure {
     /// A port failed while in use (exit code 1).
     #[error(transparent)]
     Port(#[from] crane_ipc::PortError),
+    /// An install, an uninstall or the doctor failed: exit code 2 when the user's input
+    /// is at fault, 1 otherwise ([`crane_deploy::DeployError::is_input`]).
+    #[error(transparent)]
+    Deploy(#[from] crane_deploy::DeployError),
 }
 
 impl Failure {
@@ -57,6 +61,13 @@ impl Failure {
         match self {
             Failure::Input(_) | Failure::Config(_) => 2,
             Failure::Runtime(_) | Failure::Ipc(_) | Failure::Port(_) => 1,
+            Failure::Deploy(e) => {
+                if e.is_input() {
+                    2
+                } else {
+                    1
+                }
+            }
         }
     }
 }
