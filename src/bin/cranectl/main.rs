@@ -46,6 +46,10 @@ pub enum Failure {
     /// The paper's experiments or the results page (exit code 2 for the user's input).
     #[error(transparent)]
     Experiments(#[from] crane_experiments::ExperimentsError),
+    /// An install, an uninstall or the doctor failed: exit code 2 when the user's input
+    /// is at fault, 1 otherwise ([`crane_deploy::DeployError::is_input`]).
+    #[error(transparent)]
+    Deploy(#[from] crane_deploy::DeployError),
 }
 
 impl Failure {
@@ -61,7 +65,12 @@ impl Failure {
             Failure::Runs(e) if e.is_input() => 2,
             Failure::Rig(e) if e.is_input() => 2,
             Failure::Experiments(e) if e.is_input() => 2,
-            Failure::Runtime(_) | Failure::Runs(_) | Failure::Rig(_) | Failure::Experiments(_) => 1,
+            Failure::Deploy(e) if e.is_input() => 2,
+            Failure::Runtime(_)
+            | Failure::Runs(_)
+            | Failure::Rig(_)
+            | Failure::Experiments(_)
+            | Failure::Deploy(_) => 1,
         }
     }
 }
