@@ -16,7 +16,9 @@
 // Every check is `!(inside)` on purpose: the negated comparison is what makes NaN fail.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
-use crate::checked::{Checker, ControlConfig, PlantConfig, SimulationConfig, SupervisorConfig};
+use crate::checked::{
+    Checker, ControlConfig, PlantConfig, SimulationConfig, SupervisorConfig, field_path,
+};
 use crate::echo::{approx, bound, value};
 use crate::raw::RawConfig;
 use crane_control::LqrGain;
@@ -32,50 +34,78 @@ pub(crate) struct Checked<'a> {
     pub supervisor: &'a SupervisorConfig,
 }
 
-const SWITCHES: &str = "simulation.limit_switches_m";
-const RAIL_MIN: &str = "supervisor.rail_min_m";
-const RAIL_MAX: &str = "supervisor.rail_max_m";
-const INITIAL_POSITION: &str = "plant.initial.position_m";
-const INITIAL_ANGLE: &str = "plant.initial.angle_rad";
-const TARGET: &str = "control.target_m";
-const MAX_SWING: &str = "supervisor.max_swing_deg";
-const GAIN: &str = "control.lqr.gain";
+/// The paths of the fields compared, from the schema (see [`field_path!`]).
+struct Paths {
+    switches: String,
+    rail_min: String,
+    rail_max: String,
+    initial_position: String,
+    initial_angle: String,
+    target: String,
+    max_swing: String,
+    planner_max_swing: String,
+    planner_recovery_swing: String,
+    lqr: String,
+    gain: String,
+    model: String,
+}
+
+impl Paths {
+    fn new() -> Paths {
+        Paths {
+            switches: field_path!(simulation.limit_switches_m),
+            rail_min: field_path!(supervisor.rail_min_m),
+            rail_max: field_path!(supervisor.rail_max_m),
+            initial_position: field_path!(plant.initial.position_m),
+            initial_angle: field_path!(plant.initial.angle_rad),
+            target: field_path!(control.target_m),
+            max_swing: field_path!(supervisor.max_swing_deg),
+            planner_max_swing: field_path!(control.planner.max_swing_deg),
+            planner_recovery_swing: field_path!(control.planner.recovery_swing_deg),
+            lqr: field_path!(control.lqr),
+            gain: field_path!(control.lqr.gain),
+            model: field_path!(control.model),
+        }
+    }
+}
 
 /// Every cross-check; failures are added to `c`.
 pub(crate) fn check(c: &mut Checker, cfg: Checked<'_>) {
+    let at = Paths::new();
     // Decided before any cross-check adds its own problems: a rail outside the
     // switches is still a valid rail to check the target against.
-    let switches_valid = !c.reported(&[SWITCHES]);
-    let rail_valid = !c.reported(&[RAIL_MIN, RAIL_MAX]);
-    let swing_valid = !c.reported(&[MAX_SWING]);
+    let switches_valid = !c.reported(&[&*at.switches]);
+    let rail_valid = !c.reported(&[&*at.rail_min, &*at.rail_max]);
+    let swing_valid = !c.reported(&[&*at.max_swing]);
     if switches_valid {
-        inside_switches(c, cfg);
+        inside_switches(c, cfg, &at);
     }
     if rail_valid {
-        on_rail(c, cfg);
+        on_rail(c, cfg, &at);
     }
     if swing_valid {
-        swings_inside_the_envelope(c, cfg);
+        swings_inside_the_envelope(c, cfg, &at);
     }
     if let LqrGain::Direct { k: gain } = cfg.control.lqr
-        && !c.reported(&["control.lqr", "control.model"])
+        && !c.reported(&[&*at.lqr, &*at.model])
     {
-        gain_stabilises(c, &cfg.control.model, gain);
+        gain_stabilises(c, &cfg.control.model, gain, &at);
     }
 }
 
 /// The rail ends and the initial position strictly between the limit switches.
-fn inside_switches(c: &mut Checker, cfg: Checked<'_>) {
+fn inside_switches(c: &mut Checker, cfg: Checked<'_>, at: &Paths) {
     let (negative, positive) = cfg.simulation.limit_switches_m;
     let allowed = format!(
-        "{SWITCHES}[0] = {} < value < {SWITCHES}[1] = {} (inside the limit switches)",
+        "{0}[0] = {1} < value < {0}[1] = {2} (inside the limit switches)",
+        at.switches,
         bound(negative),
         bound(positive)
     );
     for (field, x) in [
-        (RAIL_MIN, cfg.supervisor.limits.rail_min_m),
-        (RAIL_MAX, cfg.supervisor.limits.rail_max_m),
-        (INITIAL_POSITION, cfg.plant.initial.x_m),
+        (&*at.rail_min, cfg.supervisor.limits.rail_min_m),
+        (&*at.rail_max, cfg.supervisor.limits.rail_max_m),
+        (&*at.initial_position, cfg.plant.initial.x_m),
     ] {
         if c.reported(&[field]) {
             continue;
@@ -88,16 +118,18 @@ fn inside_switches(c: &mut Checker, cfg: Checked<'_>) {
 
 /// The initial position and the target on the rail the supervisor allows (an initial
 /// position beyond a limit switch is already reported).
-fn on_rail(c: &mut Checker, cfg: Checked<'_>) {
+fn on_rail(c: &mut Checker, cfg: Checked<'_>, at: &Paths) {
     let limits = &cfg.supervisor.limits;
     let allowed = format!(
-        "{RAIL_MIN} = {} <= value <= {RAIL_MAX} = {} (the travel the supervisor allows)",
+        "{} = {} <= value <= {} = {} (the travel the supervisor allows)",
+        at.rail_min,
         bound(limits.rail_min_m),
+        at.rail_max,
         bound(limits.rail_max_m)
     );
     for (field, x) in [
-        (INITIAL_POSITION, cfg.plant.initial.x_m),
-        (TARGET, cfg.control.target_m),
+        (&*at.initial_position, cfg.plant.initial.x_m),
+        (&*at.target, cfg.control.target_m),
     ] {
         if c.reported(&[field]) {
             continue;
@@ -111,16 +143,17 @@ fn on_rail(c: &mut Checker, cfg: Checked<'_>) {
 /// The initial swing and the planned swings inside the supervisor's swing limit. The
 /// limit is given in degrees; the initial angle in radians is compared with it
 /// converted, and the message gives the limit in both units.
-fn swings_inside_the_envelope(c: &mut Checker, cfg: Checked<'_>) {
+fn swings_inside_the_envelope(c: &mut Checker, cfg: Checked<'_>, at: &Paths) {
     let limit_deg = cfg.raw.supervisor.max_swing_deg;
     let limit_rad = cfg.supervisor.limits.max_swing_rad;
     let theta = cfg.plant.initial.theta_rad;
-    if !c.reported(&[INITIAL_ANGLE]) && !(theta.abs() <= limit_rad) {
+    if !c.reported(&[&*at.initial_angle]) && !(theta.abs() <= limit_rad) {
         c.other(
-            INITIAL_ANGLE,
+            &at.initial_angle,
             value(theta),
             &format!(
-                "|value| <= {MAX_SWING} = {} deg = {} rad (the swing the supervisor allows)",
+                "|value| <= {} = {} deg = {} rad (the swing the supervisor allows)",
+                at.max_swing,
                 bound(limit_deg),
                 approx(limit_rad)
             ),
@@ -129,18 +162,16 @@ fn swings_inside_the_envelope(c: &mut Checker, cfg: Checked<'_>) {
     // A path planned to the limit trips the supervisor at the first tracking error.
     let planner = &cfg.raw.control.planner;
     for (field, swing_deg) in [
-        ("control.planner.max_swing_deg", planner.max_swing_deg),
-        (
-            "control.planner.recovery_swing_deg",
-            planner.recovery_swing_deg,
-        ),
+        (&*at.planner_max_swing, planner.max_swing_deg),
+        (&*at.planner_recovery_swing, planner.recovery_swing_deg),
     ] {
         if !c.reported(&[field]) && !(swing_deg < limit_deg) {
             c.other(
                 field,
                 value(swing_deg),
                 &format!(
-                    "0 < value < {MAX_SWING} = {} (a planned swing stays inside the supervisor's)",
+                    "0 < value < {} = {} (a planned swing stays inside the supervisor's)",
+                    at.max_swing,
                     bound(limit_deg)
                 ),
             );
@@ -156,7 +187,7 @@ const MAX_SCHUR_ITERATIONS: usize = 10_000;
 /// target ([`crane_control::care::linearise`]) and the law `u = -K X` of eq. (44)
 /// ([`crane_control::Lqr`]). The margin is the Riccati design's: an eigenvalue within
 /// rounding of the imaginary axis does not stabilise.
-fn gain_stabilises(c: &mut Checker, model: &CraneParams, gain: [f64; 4]) {
+fn gain_stabilises(c: &mut Checker, model: &CraneParams, gain: [f64; 4], at: &Paths) {
     let (a, b) = crane_control::care::linearise(model);
     let mut closed = a;
     for i in 0..4 {
@@ -166,11 +197,14 @@ fn gain_stabilises(c: &mut Checker, model: &CraneParams, gain: [f64; 4]) {
     }
     let margin = 1e-9 * (1.0 + closed.norm());
     let shown = format!("[{}]", gain.map(value).join(", "));
-    let stable = "a gain under which control.model, linearised at the target, is stable with \
-                  u = -K X: every eigenvalue of A - B K with real part < 0";
+    let stable = format!(
+        "a gain under which {}, linearised at the target, is stable with u = -K X: every \
+         eigenvalue of A - B K with real part < 0",
+        at.model
+    );
     let Some(schur) = closed.try_schur(f64::EPSILON, MAX_SCHUR_ITERATIONS) else {
         c.other(
-            GAIN,
+            &at.gain,
             shown,
             &format!("{stable} (the eigenvalues could not be computed)"),
         );
@@ -187,7 +221,7 @@ fn gain_stabilises(c: &mut Checker, model: &CraneParams, gain: [f64; 4]) {
             format!("{} ± {}i", approx(worst.re), approx(worst.im.abs()))
         };
         c.other(
-            GAIN,
+            &at.gain,
             shown,
             &format!("{stable} (this gain leaves the closed-loop eigenvalue {eigenvalue})"),
         );

@@ -2,6 +2,11 @@
 //!
 //! These types only describe the file; [`crate::Config`] is what the rest of the
 //! system uses, built from them by validation.
+//!
+//! A key is its Rust field's name: no `serde(rename)` on a field. The checker takes the
+//! path in an error message from the field it reads (`at!`, `field_path!` in
+//! `checked/checker.rs`), so renaming a field here renames it in every message, and a
+//! field that is gone does not compile there.
 
 use serde::{Deserialize, Serialize};
 
