@@ -11,21 +11,20 @@
 //! it; a trip cancels the move; while the supervisor is "recovering" the recovery law
 //! (`[control.recovery]`, limited to `supervisor.recovery_max_force_n`) holds where the
 //! recovery began and damps the swing. Each sample's `seq` is checked: samples it never
-//! saw are counted.
+//! saw are counted. The loop runs inside [`crate::runner`]: one step is one wake-up.
 
-use crate::common::{
-    Counters, NodeError, ProcessReport, Requests, join, realtime_config, requests, scheduling,
-    status_sample,
-};
-use crate::intent::{Intent, Law, Supervision, SupervisorMode};
+use crate::error::NodeError;
+use crate::intent::{Intent, Law, Plan, Supervision, SupervisorMode};
+use crate::report::ProcessReport;
+use crate::runner::{self, Flow, Operator, Run, Scheduling, Setup, Task};
+use crate::status::Counters;
 use crane_config::{Config, WakeMode};
-use crane_control::Setpoint;
+use crane_control::{AnyController, Command, Limited, Lqr, Setpoint};
 use crane_ipc::{
-    CommandSample, ProcessKind, RequestSample, SensorSample, SupervisorSample, SupervisorState,
-    command_flags,
+    CommandSample, ProcessKind, Rig, SensorSample, SupervisorSample, SupervisorState, command_flags,
 };
 use crane_plant::State;
-use crane_tick::{Shutdown, Ticker, TimingStats, enter_realtime, monotonic_ns};
+use crane_tick::{Shutdown, Ticker, TimingStats, monotonic_ns};
 use std::time::Duration;
 
 /// How long one wait for a sample lasts before the loop looks at the shutdown flag.
@@ -33,79 +32,116 @@ const IDLE_WAIT: Duration = Duration::from_millis(50);
 
 /// Run the controller of `config` until stopped (SIGINT/SIGTERM or a `stop` request).
 pub fn run_controller(config: &Config, shutdown: &Shutdown) -> Result<ProcessReport, NodeError> {
-    let rt = &config.runtime;
-    let process = ProcessKind::Controller.binary();
-    let mut law = config
+    let law = config
         .control
         .build(&config.source_name)
         .map_err(|e| NodeError::Config(e.to_string()))?;
-    let mut recovery_law = config
+    let recovery_law = config
         .control
         .build_recovery(&config.source_name, config.supervisor.recovery.max_force_n)
         .map_err(|e| NodeError::Config(e.to_string()))?;
-    let (rig, cleanup) = join(&rt.service_prefix, process)?;
-    let command_pub = rig.command()?.publisher(&rig)?;
-    let sensor_sub = rig.sensor()?.subscriber(4)?;
-    let ready = rig.sensor_ready()?.listener()?;
-    let answer = rig.answer()?.notifier()?;
-    let setpoint_sub = rig.setpoint()?.subscriber(16)?;
-    let verdict_sub = rig.supervisor()?.subscriber(16)?;
-    let request_sub = rig.request()?.subscriber(16)?;
-    let status_pub = rig.status()?.publisher(&rig)?;
+    let rt = &config.runtime;
+    let setup = Setup {
+        process: ProcessKind::Controller,
+        prefix: &rt.service_prefix,
+        scheduling: Scheduling::Realtime(&rt.controller),
+    };
+    runner::run(setup, |rig| {
+        Ok(ControllerTask {
+            ports: Ports::open(rig)?,
+            law,
+            recovery_law,
+            config,
+            shutdown,
+            period_ns: (config.control.period_s * 1e9).round() as u64,
+            ticker: None,
+            stats: TimingStats::new(),
+            steps: 0,
+            lost: 0,
+            last: None,
+            intent: Intent::new(),
+            verdict: None,
+        })
+    })
+}
 
-    let guard = enter_realtime(process, &realtime_config(&rt.controller))?;
-    let (policy_now, sched) = scheduling(Some(guard.grant()));
-    tracing::info!(
-        prefix = rt.service_prefix,
-        controller = config.control.kind.name(),
-        wake = rt.controller_wake.name(),
-        scheduling = sched,
-        "{process} running"
-    );
+/// The controller's ports on the rig, besides the operator's.
+struct Ports {
+    command_pub: crane_ipc::Pub<CommandSample>,
+    sensor_sub: crane_ipc::Sub<SensorSample>,
+    ready: crane_ipc::Listen,
+    answer: crane_ipc::Notify,
+    setpoint_sub: crane_ipc::Sub<crane_ipc::SetpointSample>,
+    verdict_sub: crane_ipc::Sub<SupervisorSample>,
+}
 
-    let period_ns = (config.control.period_s * 1e9).round() as u64;
-    let offset_ns = u64::from(rt.poll_offset_us) * 1000;
-    let mut ticker: Option<Ticker> = None;
-    let mut stats = TimingStats::new();
-    let mut steps: u64 = 0;
-    let mut lost: u64 = 0;
-    let mut last: Option<SensorSample> = None;
-    let mut intent = Intent::new();
-    let mut verdict: Option<Supervision> = None;
+impl Ports {
+    fn open(rig: &Rig) -> Result<Self, NodeError> {
+        Ok(Ports {
+            command_pub: rig.command()?.publisher(rig)?,
+            sensor_sub: rig.sensor()?.subscriber(4)?,
+            ready: rig.sensor_ready()?.listener()?,
+            answer: rig.answer()?.notifier()?,
+            setpoint_sub: rig.setpoint()?.subscriber(16)?,
+            verdict_sub: rig.supervisor()?.subscriber(16)?,
+        })
+    }
+}
 
-    crate::service::ready();
-    while !shutdown.requested() {
-        crate::service::beat();
-        // Wake.
-        match rt.controller_wake {
-            WakeMode::Event => {
-                if !ready.wait(IDLE_WAIT)? {
-                    if handle_requests(&request_sub, &status_pub, policy_now, steps, &stats, lost)?
-                    {
-                        break;
-                    }
-                    continue;
-                }
-            }
-            WakeMode::Poll => match ticker.as_mut() {
+/// The controller loop as a [`Task`]: one step is one wake-up.
+struct ControllerTask<'a> {
+    ports: Ports,
+    law: Limited<AnyController>,
+    recovery_law: Limited<Lqr>,
+    config: &'a Config,
+    shutdown: &'a Shutdown,
+    period_ns: u64,
+    /// Poll mode: the own schedule, once the I/O process's grid is known.
+    ticker: Option<Ticker>,
+    stats: TimingStats,
+    steps: u64,
+    lost: u64,
+    last: Option<SensorSample>,
+    intent: Intent,
+    verdict: Option<Supervision>,
+}
+
+/// How a wait for the next sample ended.
+enum Wake {
+    /// Woken: look for a sample.
+    Woke,
+    /// Event mode: nothing came within [`IDLE_WAIT`]; look at the requests.
+    Idle,
+    /// Poll mode, before the first sample: nothing came; wait again.
+    NotYet,
+}
+
+impl ControllerTask<'_> {
+    fn wake(&mut self) -> Result<Wake, NodeError> {
+        Ok(match self.config.runtime.controller_wake {
+            WakeMode::Event if !self.ports.ready.wait(IDLE_WAIT)? => Wake::Idle,
+            WakeMode::Event => Wake::Woke,
+            WakeMode::Poll => match self.ticker.as_mut() {
                 Some(t) => {
                     t.wait();
+                    Wake::Woke
                 }
-                None => {
-                    // Learn the I/O process's grid from its first sample.
-                    if !ready.wait(IDLE_WAIT)? {
-                        continue;
-                    }
-                }
+                // Learn the I/O process's grid from its first sample.
+                None if self.ports.ready.wait(IDLE_WAIT)? => Wake::Woke,
+                None => Wake::NotYet,
             },
-        }
-        let woke_ns = monotonic_ns();
+        })
+    }
 
-        // The newest sample; anything older that was waiting is skipped (and counted).
+    /// The newest sample, if it is one to answer; anything older that was waiting is
+    /// skipped (and counted).
+    fn take_sample(&mut self, woke_ns: u64) -> Result<Option<SensorSample>, NodeError> {
         let mut newest: Option<SensorSample> = None;
-        sensor_sub.drain(|s| newest = Some(s))?;
-        let Some(sample) = newest else { continue };
-        if let Some(l) = last
+        self.ports.sensor_sub.drain(|s| newest = Some(s))?;
+        let Some(sample) = newest else {
+            return Ok(None);
+        };
+        if let Some(l) = self.last
             && sample.seq <= l.seq
         {
             if sample.seq < l.seq && sample.stamp_ns > l.stamp_ns {
@@ -116,35 +152,38 @@ pub fn run_controller(config: &Config, shutdown: &Shutdown) -> Result<ProcessRep
                     to = sample.seq,
                     "the I/O process restarted: the law starts afresh"
                 );
-                law.reset();
-                last = None;
-                intent.restart();
+                self.law.reset();
+                self.last = None;
+                self.intent.restart();
             } else {
-                continue; // poll mode: no new sample this period
+                return Ok(None); // poll mode: no new sample this period
             }
         }
-        if let Some(l) = &last {
-            lost += sample.seq - l.seq - 1;
+        if let Some(l) = &self.last {
+            self.lost += sample.seq - l.seq - 1;
             // The law's clock follows the plant's: the ticks it did not see passed too,
             // and so did the time a stalled I/O process left the board's plant alone.
-            law.skip(sample.periods_since(l, period_ns).saturating_sub(1));
+            self.law
+                .skip(sample.periods_since(l, self.period_ns).saturating_sub(1));
         }
-        last = Some(sample);
-        if rt.controller_wake == WakeMode::Poll && ticker.is_none() && sample.deadline_ns > 0 {
+        self.last = Some(sample);
+        let rt = &self.config.runtime;
+        if rt.controller_wake == WakeMode::Poll && self.ticker.is_none() && sample.deadline_ns > 0 {
+            let offset_ns = u64::from(rt.poll_offset_us) * 1000;
             let mut first = sample.deadline_ns + offset_ns;
             while first <= woke_ns {
-                first += period_ns;
+                first += self.period_ns;
             }
-            ticker = Some(Ticker::new(period_ns, first));
+            self.ticker = Some(Ticker::new(self.period_ns, first));
         }
         if sample.flags & crane_ipc::sensor_flags::FINAL != 0 {
-            continue; // the I/O process is closing: it waits for no answer
+            return Ok(None); // the I/O process is closing: it waits for no answer
         }
+        Ok(Some(sample))
+    }
 
-        setpoint_sub.drain(|s| intent.set_target(s.target_m))?;
-        verdict_sub.drain(|v| verdict = Some(supervision(&v)))?;
-        let plan = intent.plan(sample.x_m, verdict);
-        let x_d = plan.target_m;
+    /// Step the law the plan names on `sample`; the command and the time it took.
+    fn control(&mut self, sample: &SensorSample, plan: &Plan) -> (Command, u64) {
         let measured = State {
             x_m: sample.x_m,
             v_m_per_s: sample.v_m_per_s,
@@ -153,77 +192,141 @@ pub fn run_controller(config: &Config, shutdown: &Shutdown) -> Result<ProcessRep
         };
         // What the I/O process really applied over the last tick (zero while it held the
         // safe state): the model-based laws predict with it.
-        law.observe_applied(sample.applied_force_n);
+        self.law.observe_applied(sample.applied_force_n);
         let t0 = monotonic_ns();
-        let setpoint = Setpoint { target_m: x_d };
+        let setpoint = Setpoint {
+            target_m: plan.target_m,
+        };
         let c = match plan.law {
             Law::Configured => {
                 if plan.reset_law {
-                    law.reset();
+                    self.law.reset();
                 }
-                law.step(&measured, &setpoint)
+                self.law.step(&measured, &setpoint)
             }
             Law::Recovery => {
                 if plan.reset_law {
-                    recovery_law.reset();
+                    self.recovery_law.reset();
                 }
-                recovery_law.step(&measured, &setpoint)
+                self.recovery_law.step(&measured, &setpoint)
             }
         };
-        let t1 = monotonic_ns();
-        let d = &c.diagnostics;
-        let mut flags = 0;
-        if c.saturated {
-            flags |= command_flags::SATURATED;
-        }
-        if c.non_finite {
-            flags |= command_flags::NON_FINITE;
-        }
-        if d.envelope_lost {
-            flags |= command_flags::ENVELOPE_LOST;
-        }
-        if plan.holding {
-            flags |= command_flags::HOLDING;
-        }
-        if plan.law == Law::Recovery {
-            flags |= command_flags::RECOVERING;
-        }
-        let compute_ns = t1 - t0;
-        command_pub.send(CommandSample {
-            seq: sample.seq,
-            stamp_ns: monotonic_ns(),
-            sensor_stamp_ns: sample.stamp_ns,
-            force_n: c.force_n,
-            raw_force_n: c.raw_force_n,
-            target_m: x_d,
-            feedforward_n: d.feedforward_n,
-            sliding_surface: d.sliding_surface,
-            errors: d.errors,
-            estimates: d.estimates,
-            performance_bound: d.performance_bound,
-            compute_ns: u32::try_from(compute_ns).unwrap_or(u32::MAX),
-            flags,
-        })?;
-        answer.notify()?;
-        steps += 1;
-        stats
-            .lateness
-            .record_ns(woke_ns.saturating_sub(sample.stamp_ns));
-        stats.compute.record_ns(compute_ns);
-        if handle_requests(&request_sub, &status_pub, policy_now, steps, &stats, lost)? {
-            break;
+        (c, monotonic_ns() - t0)
+    }
+}
+
+/// `command[seq]` for `sample`: the force and the law's diagnostics, for the logger.
+fn command_sample(
+    sample: &SensorSample,
+    plan: &Plan,
+    c: &Command,
+    compute_ns: u64,
+) -> CommandSample {
+    let d = &c.diagnostics;
+    let mut flags = 0;
+    for (on, flag) in [
+        (c.saturated, command_flags::SATURATED),
+        (c.non_finite, command_flags::NON_FINITE),
+        (d.envelope_lost, command_flags::ENVELOPE_LOST),
+        (plan.holding, command_flags::HOLDING),
+        (plan.law == Law::Recovery, command_flags::RECOVERING),
+    ] {
+        if on {
+            flags |= flag;
         }
     }
-    let overruns = ticker.as_ref().map_or(0, Ticker::overruns);
-    Ok(ProcessReport::of_loop(
-        process,
-        (policy_now, sched),
-        steps,
-        overruns,
-        lost,
-        cleanup.removed,
-        stats.summary(),
-    ))
+    CommandSample {
+        seq: sample.seq,
+        stamp_ns: monotonic_ns(),
+        sensor_stamp_ns: sample.stamp_ns,
+        force_n: c.force_n,
+        raw_force_n: c.raw_force_n,
+        target_m: plan.target_m,
+        feedforward_n: d.feedforward_n,
+        sliding_surface: d.sliding_surface,
+        errors: d.errors,
+        estimates: d.estimates,
+        performance_bound: d.performance_bound,
+        compute_ns: u32::try_from(compute_ns).unwrap_or(u32::MAX),
+        flags,
+    }
+}
+
+impl Task for ControllerTask<'_> {
+    type Report = ProcessReport;
+
+    fn started(&mut self, run: &Run) {
+        let rt = &self.config.runtime;
+        tracing::info!(
+            prefix = rt.service_prefix,
+            controller = self.config.control.kind.name(),
+            wake = rt.controller_wake.name(),
+            scheduling = run.scheduling,
+            "{} running",
+            run.process
+        );
+    }
+
+    fn step(&mut self, operator: &mut Operator) -> Result<Flow, NodeError> {
+        if self.shutdown.requested() {
+            return Ok(Flow::Stop);
+        }
+        match self.wake()? {
+            Wake::Woke => {}
+            Wake::Idle => return stop_if_asked(operator),
+            Wake::NotYet => return Ok(Flow::Continue),
+        }
+        let woke_ns = monotonic_ns();
+        let Some(sample) = self.take_sample(woke_ns)? else {
+            return Ok(Flow::Continue);
+        };
+        let (intent, verdict) = (&mut self.intent, &mut self.verdict);
+        self.ports
+            .setpoint_sub
+            .drain(|s| intent.set_target(s.target_m))?;
+        self.ports
+            .verdict_sub
+            .drain(|v| *verdict = Some(supervision(&v)))?;
+        let plan = self.intent.plan(sample.x_m, self.verdict);
+        let (c, compute_ns) = self.control(&sample, &plan);
+        self.ports
+            .command_pub
+            .send(command_sample(&sample, &plan, &c, compute_ns))?;
+        self.ports.answer.notify()?;
+        self.steps += 1;
+        self.stats
+            .lateness
+            .record_ns(woke_ns.saturating_sub(sample.stamp_ns));
+        self.stats.compute.record_ns(compute_ns);
+        stop_if_asked(operator)
+    }
+
+    fn status(&self) -> (Counters, &TimingStats) {
+        let counters = Counters::without_overruns(self.steps, self.lost);
+        (counters, &self.stats)
+    }
+
+    fn finish(self, run: Run) -> Result<ProcessReport, NodeError> {
+        let overruns = self.ticker.as_ref().map_or(0, Ticker::overruns);
+        Ok(ProcessReport::of_loop(
+            run.process,
+            (run.policy, run.scheduling),
+            self.steps,
+            overruns,
+            self.lost,
+            run.cleaned_up,
+            self.stats.summary(),
+        ))
+    }
+}
+
+/// Operator requests for the controller: stop on `stop` (a `report` is the runner's).
+fn stop_if_asked(operator: &mut Operator) -> Result<Flow, NodeError> {
+    Ok(if operator.requests()?.stop {
+        Flow::Stop
+    } else {
+        Flow::Continue
+    })
 }
 
 /// What the controller needs of a verdict.
@@ -236,30 +339,4 @@ fn supervision(v: &SupervisorSample) -> Supervision {
         },
         trips: v.trips,
     }
-}
-
-/// Operator requests for the controller; `true` on `stop`.
-fn handle_requests(
-    request_sub: &crane_ipc::Sub<RequestSample>,
-    status: &crane_ipc::Pub<crane_ipc::StatusSample>,
-    policy_now: crane_tick::SchedPolicy,
-    steps: u64,
-    stats: &TimingStats,
-    lost: u64,
-) -> Result<bool, NodeError> {
-    let Requests { stop, report, .. } = requests(request_sub, ProcessKind::Controller)?;
-    if report {
-        let counters = Counters {
-            ticks: steps,
-            overruns: 0,
-            missed: lost,
-        };
-        status.send(status_sample(
-            ProcessKind::Controller,
-            policy_now,
-            counters,
-            stats,
-        ))?;
-    }
-    Ok(stop)
 }

@@ -7,6 +7,8 @@ use crane_plant::State;
 use crane_sensing::Measurement;
 use crane_simulator::SimulatedCrane;
 
+use crate::fault::{DeviceFault, FaultKind};
+
 /// One reading of the sensors at the start of a tick.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Reading {
@@ -22,8 +24,9 @@ pub struct Reading {
 /// tick thread: implementations allocate nothing and do not block beyond the device's
 /// own access time.
 pub trait IoDevice {
-    /// The error of a device access.
-    type Error: std::fmt::Display;
+    /// The error of a device access, with its kind: the I/O loop rides out a
+    /// retryable one for a few ticks and stops on a fatal one ([`crate::fault`]).
+    type Error: std::error::Error + DeviceFault + Send + Sync + 'static;
     /// Read the sensors for the coming tick.
     fn read(&mut self) -> Result<Reading, Self::Error>;
     /// Apply `force_n` and hold it until the next call (the simulation integrates the
@@ -120,6 +123,14 @@ pub enum Never {}
 
 impl std::fmt::Display for Never {
     fn fmt(&self, _: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {}
+    }
+}
+
+impl std::error::Error for Never {}
+
+impl DeviceFault for Never {
+    fn kind(&self) -> FaultKind {
         match *self {}
     }
 }

@@ -18,6 +18,7 @@ use crane_sensing::{Measurement, StateEstimator};
 use std::sync::Arc;
 
 use crate::device::{IoDevice, Reading};
+use crate::fault::{DeviceFault, FaultKind};
 
 /// The board behind the I/O loop.
 #[derive(Debug)]
@@ -108,6 +109,18 @@ pub fn flags_of_status(word: i64) -> u32 {
     flags
 }
 
+/// The board's "busy" codes are worth another try on the next tick
+/// ([`GtsError::retryable`]); everything else is fatal.
+impl DeviceFault for GtsError {
+    fn kind(&self) -> FaultKind {
+        if self.retryable() {
+            FaultKind::Retryable
+        } else {
+            FaultKind::Fatal
+        }
+    }
+}
+
 impl IoDevice for GtsDevice {
     type Error = GtsError;
 
@@ -178,6 +191,18 @@ impl IoDevice for GtsDevice {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn only_the_busy_codes_are_retryable() {
+        let call = |code| GtsError::Call {
+            call: "GT_SetDac",
+            code,
+        };
+        assert_eq!(call(-7).kind(), FaultKind::Retryable);
+        assert_eq!(call(-8).kind(), FaultKind::Retryable);
+        assert_eq!(call(-10).kind(), FaultKind::Fatal);
+        assert_eq!(call(1).kind(), FaultKind::Fatal);
+    }
 
     #[test]
     fn status_bits_become_the_sensor_flags() {

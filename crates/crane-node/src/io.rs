@@ -18,21 +18,32 @@
 //! disables the servo); leaving it calls [`IoDevice::enable`]. Nothing in the loop
 //! allocates, locks, logs or does file I/O. On every exit the device is put into its
 //! safe state.
+//!
+//! A device error is ruled on by its kind ([`crate::fault`]): a retryable one holds
+//! zero force for its tick and the loop goes on (a failed read publishes no sample, and
+//! the tick, `seq` included, is tried again on the next deadline), for at most
+//! [`MAX_RETRYABLE_IN_A_ROW`](crate::fault::MAX_RETRYABLE_IN_A_ROW) ticks in a row;
+//! the report counts them (`device_retries`). A fatal error, or one too many, ends the
+//! loop through the safe path. The loop runs inside [`crate::runner`], which does the
+//! set-up, the heartbeat, the status samples and the exit report.
 
-use crate::common::{
-    Counters, NodeError, ProcessReport, Requests, join, realtime_config, requests, scheduling,
-    status_sample,
-};
-use crate::device::IoDevice;
+use crate::device::{IoDevice, Reading};
+use crate::error::NodeError;
 use crate::failsafe::{
-    Clock, CommandSeen, FailSafe, HeldZeroBecause, Permit, TickInputs, VerdictSeen,
+    Clock, CommandSeen, FailSafe, HeldZeroBecause, Permit, TickDecision, TickInputs, VerdictSeen,
 };
+use crate::report::ProcessReport;
+use crate::runner::{self, Flow, Operator, Run, Scheduling, Setup, Task};
+use crate::status::Counters;
 use crane_config::Config;
 use crane_ipc::{
-    CommandSample, RequestSample, SensorSample, SupervisorSample, SupervisorState, sensor_flags,
+    CommandSample, Rig, SensorSample, SupervisorSample, SupervisorState, sensor_flags,
 };
-use crane_tick::{Shutdown, Ticker, TimingStats, enter_realtime, monotonic_ns, sleep_until_ns};
+use crane_tick::{Shutdown, Ticker, TimingStats, monotonic_ns, sleep_until_ns};
+use hardware::Hardware;
 use std::time::Duration;
+
+mod hardware;
 
 /// How the I/O process keeps time.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -62,7 +73,18 @@ pub fn run_io<D: IoDevice>(
     opts: IoOptions,
     shutdown: &Shutdown,
 ) -> Result<ProcessReport, NodeError> {
-    let result = io_loop(device, config, opts, shutdown);
+    let rt = &config.runtime;
+    let setup = Setup {
+        process: device.process_kind(),
+        prefix: &rt.service_prefix,
+        scheduling: match opts.mode {
+            Mode::Realtime => Scheduling::Realtime(&rt.io),
+            Mode::Lockstep => Scheduling::Lockstep,
+        },
+    };
+    let result = runner::run(setup, |rig| {
+        IoTask::open(&mut *device, rig, config, opts, shutdown)
+    });
     let safe = device.safe_state();
     match safe {
         Ok(()) => tracing::info!("actuator in its safe state (zero force)"),
@@ -71,107 +93,156 @@ pub fn run_io<D: IoDevice>(
     result
 }
 
-fn io_loop<D: IoDevice>(
-    device: &mut D,
-    config: &Config,
+/// The I/O process's ports on the rig, besides the operator's.
+struct Ports {
+    sensor_pub: crane_ipc::Pub<SensorSample>,
+    ready: crane_ipc::Notify,
+    command_sub: crane_ipc::Sub<CommandSample>,
+    verdict_sub: crane_ipc::Sub<SupervisorSample>,
+    answer: crane_ipc::Listen,
+}
+
+/// The time keeping of the loop, from the configuration.
+#[derive(Debug, Clone, Copy)]
+struct Timing {
+    period_ns: u64,
+    /// How long after its deadline a tick waits for its answers (real time).
+    budget_ns: u64,
+    /// How long after its sample a tick waits for its answers (lockstep).
+    lockstep_timeout_ns: u64,
+    lockstep: bool,
+}
+
+/// The I/O loop as a [`Task`]: one step is one tick.
+struct IoTask<'a, D: IoDevice> {
+    hw: Hardware<'a, D>,
+    ports: Ports,
+    rule: FailSafe,
+    timing: Timing,
     opts: IoOptions,
-    shutdown: &Shutdown,
-) -> Result<ProcessReport, NodeError> {
-    let rt = &config.runtime;
-    let process = device.process_kind().binary();
-    let (rig, cleanup) = join(&rt.service_prefix, process)?;
-    let sensor_ch = rig.sensor()?;
-    // Taken first: a second I/O process on this rig stops here, before it touches
-    // anything else.
-    let sensor_pub = sensor_ch.publisher(&rig)?;
-    let ready = rig.sensor_ready()?.notifier()?;
-    let command_sub = rig.command()?.subscriber(16)?;
-    let verdict_sub = rig.supervisor()?.subscriber(16)?;
-    let answer = rig.answer()?.listener()?;
-    let request_sub = rig.request()?.subscriber(16)?;
-    let status_pub = rig.status()?.publisher(&rig)?;
+    prefix: &'a str,
+    shutdown: &'a Shutdown,
+    stats: TimingStats,
+    /// Real time: the deadlines, made at the first step.
+    ticker: Option<Ticker>,
+    started: bool,
+    l: Loop,
+    newest: Option<CommandSample>,
+    verdict: Option<SupervisorSample>,
+    /// A stop was asked for: the next tick is the closing one.
+    stop: bool,
+}
 
-    let rule = FailSafe::new(
-        rt.staleness_ticks,
-        rt.verdict_staleness_ticks,
-        u64::from(rt.max_answer_age_ms) * 1_000_000,
-        u64::from(rt.max_tick_lateness_ms) * 1_000_000,
-        config.control.max_force_n,
-    )
-    .with_recovery_limit(config.supervisor.recovery.max_force_n);
-    let period_ns = (config.control.period_s * 1e9).round() as u64;
-    let budget_ns = u64::from(rt.command_budget_us) * 1000;
-    let lockstep_timeout = Duration::from_millis(u64::from(rt.lockstep_timeout_ms));
-    let lockstep = opts.mode == Mode::Lockstep;
-
-    let guard = match opts.mode {
-        Mode::Realtime => Some(enter_realtime(process, &realtime_config(&rt.io))?),
-        Mode::Lockstep => None,
-    };
-    let (policy_now, sched) = scheduling(guard.as_ref().map(|g| g.grant()));
-    tracing::info!(
-        prefix = rt.service_prefix,
-        mode = ?opts.mode,
-        scheduling = sched,
-        "{process} running"
-    );
-
-    let mut stats = TimingStats::new();
-    let mut ticker = None;
-    if lockstep {
-        if !wait_for_start(&request_sub, device.process_kind(), shutdown)? {
-            return Ok(report(
-                process,
-                sched,
-                policy_now,
-                &Loop::default(),
-                &stats,
-                0,
-            ));
-        }
-    } else {
-        // First deadline one period from now, so set-up work is not charged to tick 0.
-        ticker = Some(Ticker::new(period_ns, monotonic_ns() + period_ns));
+impl<'a, D: IoDevice> IoTask<'a, D> {
+    fn open(
+        device: &'a mut D,
+        rig: &Rig,
+        config: &'a Config,
+        opts: IoOptions,
+        shutdown: &'a Shutdown,
+    ) -> Result<Self, NodeError> {
+        let rt = &config.runtime;
+        let sensor_ch = rig.sensor()?;
+        // Taken first: a second I/O process on this rig stops here, before it touches
+        // anything else.
+        let sensor_pub = sensor_ch.publisher(rig)?;
+        let ports = Ports {
+            sensor_pub,
+            ready: rig.sensor_ready()?.notifier()?,
+            command_sub: rig.command()?.subscriber(16)?,
+            verdict_sub: rig.supervisor()?.subscriber(16)?,
+            answer: rig.answer()?.listener()?,
+        };
+        let rule = FailSafe::new(
+            rt.staleness_ticks,
+            rt.verdict_staleness_ticks,
+            u64::from(rt.max_answer_age_ms) * 1_000_000,
+            u64::from(rt.max_tick_lateness_ms) * 1_000_000,
+            config.control.max_force_n,
+        )
+        .with_recovery_limit(config.supervisor.recovery.max_force_n);
+        let timing = Timing {
+            period_ns: (config.control.period_s * 1e9).round() as u64,
+            budget_ns: u64::from(rt.command_budget_us) * 1000,
+            lockstep_timeout_ns: Duration::from_millis(u64::from(rt.lockstep_timeout_ms)).as_nanos()
+                as u64,
+            lockstep: opts.mode == Mode::Lockstep,
+        };
+        Ok(IoTask {
+            hw: Hardware::new(device),
+            ports,
+            rule,
+            timing,
+            opts,
+            prefix: &rt.service_prefix,
+            shutdown,
+            stats: TimingStats::new(),
+            ticker: None,
+            started: false,
+            l: Loop::default(),
+            newest: None,
+            verdict: None,
+            stop: false,
+        })
     }
 
-    let mut l = Loop::default();
-    let mut newest: Option<CommandSample> = None;
-    let mut verdict: Option<SupervisorSample> = None;
-    let mut stop = false;
-    let mut k: u64 = 0;
-    loop {
-        let (deadline_ns, woke_ns) = match ticker.as_mut() {
+    /// Before tick 0: lockstep waits for a `start` request (`false`: stopped first);
+    /// real time sets its first deadline one period from now, so that set-up work is not
+    /// charged to tick 0.
+    fn begin(&mut self, operator: &mut Operator) -> Result<bool, NodeError> {
+        if !self.timing.lockstep {
+            let period_ns = self.timing.period_ns;
+            self.ticker = Some(Ticker::new(period_ns, monotonic_ns() + period_ns));
+            return Ok(true);
+        }
+        loop {
+            let asked = operator.requests()?;
+            if asked.stop || self.shutdown.requested() {
+                return Ok(false);
+            }
+            if asked.start {
+                return Ok(true);
+            }
+            sleep_until_ns(monotonic_ns() + 1_000_000);
+        }
+    }
+
+    /// 1. The tick's deadline and when the loop woke for it.
+    fn wait_for_deadline(&mut self) -> (u64, u64) {
+        match self.ticker.as_mut() {
             Some(t) => {
                 let tick = t.wait();
-                stats.lateness.record_ns(tick.lateness_ns);
-                l.overruns += tick.missed;
+                self.stats.lateness.record_ns(tick.lateness_ns);
+                self.l.overruns += tick.missed;
                 (tick.deadline_ns, tick.woke_ns)
             }
             None => (0, monotonic_ns()),
-        };
-        let last_tick = opts.ticks.is_some_and(|n| k >= n) || stop || shutdown.requested();
+        }
+    }
 
-        // 2. Sample and publish.
-        let reading = device
-            .read()
-            .map_err(|e| NodeError::Device(e.to_string()))?;
+    /// 2. Publish `sensor[k]` and notify; when it was done.
+    fn publish(
+        &self,
+        reading: &Reading,
+        deadline_ns: u64,
+        last_tick: bool,
+    ) -> Result<u64, NodeError> {
+        let l = &self.l;
         let m = reading.measurement;
         let truth = reading.truth.unwrap_or_default();
         let mut flags = reading.flags;
-        if lockstep {
-            flags |= sensor_flags::LOCKSTEP;
-        }
-        if l.held_zero {
-            flags |= sensor_flags::FORCE_HELD_ZERO;
-        }
-        if l.safe {
-            flags |= sensor_flags::SAFE_STATE;
-        }
-        if last_tick {
-            flags |= sensor_flags::FINAL;
+        for (on, flag) in [
+            (self.timing.lockstep, sensor_flags::LOCKSTEP),
+            (l.held_zero, sensor_flags::FORCE_HELD_ZERO),
+            (self.hw.safe(), sensor_flags::SAFE_STATE),
+            (last_tick, sensor_flags::FINAL),
+        ] {
+            if on {
+                flags |= flag;
+            }
         }
         let sample = SensorSample {
-            seq: k,
+            seq: l.ticks,
             stamp_ns: monotonic_ns(),
             deadline_ns,
             x_m: m.estimate.x_m,
@@ -192,55 +263,61 @@ fn io_loop<D: IoDevice>(
             missed_in_a_row: l.missed_in_a_row,
         };
         // A notification left from an answer that came after its tick's budget only
-        // makes the wait below look at the channel once more: cheaper than a system
-        // call every tick to clear it.
-        sensor_pub.send(sample)?;
-        ready.notify()?;
-        let published_ns = monotonic_ns();
-        if last_tick {
-            // The closing sample carries the force of the last tick; nothing more is
-            // applied.
-            break;
-        }
+        // makes the wait for answers look at the channel once more: cheaper than a
+        // system call every tick to clear it.
+        self.ports.sensor_pub.send(sample)?;
+        self.ports.ready.notify()?;
+        Ok(monotonic_ns())
+    }
 
-        // 3. Wait for command[k] and supervisor[k], bounded.
-        let wait_until = if lockstep {
-            published_ns + lockstep_timeout.as_nanos() as u64
+    /// 3. Wait for `command[k]` and `supervisor[k]`, bounded.
+    fn wait_for_answers(
+        &mut self,
+        k: u64,
+        published_ns: u64,
+        deadline_ns: u64,
+    ) -> Result<(), NodeError> {
+        let wait_until = if self.timing.lockstep {
+            published_ns + self.timing.lockstep_timeout_ns
         } else {
-            deadline_ns + budget_ns
+            deadline_ns + self.timing.budget_ns
         };
+        let (newest, verdict) = (&mut self.newest, &mut self.verdict);
         loop {
-            command_sub.drain(|c| {
+            self.ports.command_sub.drain(|c| {
                 if newest.is_none_or(|n| c.seq >= n.seq) {
-                    newest = Some(c);
+                    *newest = Some(c);
                 }
             })?;
-            verdict_sub.drain(|v| {
+            self.ports.verdict_sub.drain(|v| {
                 if verdict.is_none_or(|n| v.seq >= n.seq) {
-                    verdict = Some(v);
+                    *verdict = Some(v);
                 }
             })?;
             if newest.is_some_and(|c| c.seq >= k) && verdict.is_some_and(|v| v.seq >= k) {
-                break;
+                return Ok(());
             }
             let now = monotonic_ns();
             if now >= wait_until {
-                break;
+                return Ok(());
             }
-            answer.wait(Duration::from_nanos(wait_until - now))?;
+            self.ports
+                .answer
+                .wait(Duration::from_nanos(wait_until - now))?;
         }
-        let work_start = monotonic_ns();
+    }
 
-        // 4. The fail-safe rules, decided as the force is about to be applied (a stall
-        // anywhere in this tick makes it late).
-        let decision = rule.decide(&TickInputs {
+    /// 4. The fail-safe rules, decided as the force is about to be applied (a stall
+    /// anywhere in this tick makes it late).
+    fn decide(&self, reading: &Reading, k: u64, deadline_ns: u64) -> TickDecision {
+        self.rule.decide(&TickInputs {
             tick: k,
-            clock: (!lockstep).then(|| Clock {
+            clock: (!self.timing.lockstep).then(|| Clock {
                 deadline_ns,
                 now_ns: monotonic_ns(),
             }),
             hardware_stop: reading.flags & sensor_flags::HARDWARE_STOP != 0,
-            verdict: verdict.map(|v| VerdictSeen {
+            verdict: self.verdict.map(|v| VerdictSeen {
                 seq: v.seq,
                 stamp_ns: v.stamp_ns,
                 permit: match v.state() {
@@ -249,29 +326,26 @@ fn io_loop<D: IoDevice>(
                     Ok(SupervisorState::Tripped) | Err(_) => Permit::None,
                 },
             }),
-            command: newest.map(|c| CommandSeen {
+            command: self.newest.map(|c| CommandSeen {
                 seq: c.seq,
                 stamp_ns: c.stamp_ns,
                 force_n: c.force_n,
             }),
-        });
+        })
+    }
+
+    /// 4. Put out what the decision allows, and count what it says.
+    fn actuate(&mut self, decision: &TickDecision, k: u64) -> Result<(), NodeError> {
         let safe = decision.safe.is_some();
-        if safe != l.safe {
-            if safe {
-                device.safe_state()
-            } else {
-                device.enable()
-            }
-            .map_err(|e| NodeError::Device(e.to_string()))?;
-            l.safe = safe;
-        }
+        let out = self.hw.output(safe, decision.force_n)?;
+        let l = &mut self.l;
         if safe {
             l.safe_ticks += 1;
         }
-        if let Some(c) = newest
+        if let Some(c) = self.newest
             && c.seq == k
         {
-            stats
+            self.stats
                 .latency
                 .record_ns(c.stamp_ns.saturating_sub(c.sensor_stamp_ns));
         }
@@ -283,7 +357,7 @@ fn io_loop<D: IoDevice>(
             _ => {}
         }
         if decision.fresh() {
-            if newest.is_some_and(|c| c.seq != k) {
+            if self.newest.is_some_and(|c| c.seq != k) {
                 l.late += 1;
             }
             l.missed_in_a_row = 0;
@@ -294,74 +368,108 @@ fn io_loop<D: IoDevice>(
         } else {
             l.waiting += 1;
         }
-        l.held_zero = !decision.fresh();
-        let force_n = decision.force_n;
-        device
-            .apply(force_n)
-            .map_err(|e| NodeError::Device(e.to_string()))?;
-        l.last_force_n = force_n;
-        l.last_command_seq = match newest {
-            Some(c) if decision.fresh() && !safe => c.seq,
+        // A ridden-out device error put out zero force instead.
+        l.held_zero = !decision.fresh() || !out;
+        l.last_force_n = if out { decision.force_n } else { 0.0 };
+        l.last_command_seq = match self.newest {
+            Some(c) if decision.fresh() && !safe && out => c.seq,
             _ => crane_ipc::NO_COMMAND,
         };
+        Ok(())
+    }
+}
 
-        // 5. Operator requests.
-        let counters = Counters {
-            ticks: k + 1,
-            overruns: l.overruns,
-            missed: l.missed,
-        };
-        let asked = requests(&request_sub, device.process_kind())?;
-        stop |= asked.stop;
-        let report_now = asked.report;
-        if report_now {
-            status_pub.send(status_sample(
-                device.process_kind(),
-                policy_now,
-                counters,
-                &stats,
-            ))?;
+impl<D: IoDevice> Task for IoTask<'_, D> {
+    type Report = ProcessReport;
+
+    fn started(&mut self, run: &Run) {
+        tracing::info!(
+            prefix = self.prefix,
+            mode = ?self.opts.mode,
+            scheduling = run.scheduling,
+            "{} running",
+            run.process
+        );
+    }
+
+    fn step(&mut self, operator: &mut Operator) -> Result<Flow, NodeError> {
+        if !self.started {
+            self.started = true;
+            if !self.begin(operator)? {
+                return Ok(Flow::Stop);
+            }
         }
+        let (deadline_ns, woke_ns) = self.wait_for_deadline();
+        let k = self.l.ticks;
+        let last_tick =
+            self.opts.ticks.is_some_and(|n| k >= n) || self.stop || self.shutdown.requested();
+        let Some(reading) = self.hw.read()? else {
+            // A read that failed retryably: no sample, zero force is out, and the tick
+            // is tried again on the next deadline (unless the loop is closing anyway).
+            self.l.held_zero = true;
+            self.l.last_force_n = 0.0;
+            self.l.last_command_seq = crane_ipc::NO_COMMAND;
+            self.stop |= operator.requests()?.stop;
+            self.hw.end_tick();
+            return Ok(if last_tick {
+                Flow::Stop
+            } else {
+                Flow::Continue
+            });
+        };
+        let published_ns = self.publish(&reading, deadline_ns, last_tick)?;
+        if last_tick {
+            // The closing sample carries the force of the last tick; nothing more is
+            // applied.
+            return Ok(Flow::Stop);
+        }
+        self.wait_for_answers(k, published_ns, deadline_ns)?;
+        let work_start = monotonic_ns();
+        let decision = self.decide(&reading, k, deadline_ns);
+        self.actuate(&decision, k)?;
+        // 5. Operator requests.
+        self.stop |= operator.requests()?.stop;
         // The tick's own work: sampling and publishing, and applying; not the wait.
         let done = monotonic_ns();
-        stats
+        self.stats
             .compute
             .record_ns((published_ns - woke_ns) + (done - work_start));
-        k += 1;
-        l.ticks = k;
-        crate::service::beat();
-        if k == 1 {
-            crate::service::ready();
-        }
+        self.l.ticks = k + 1;
+        self.hw.end_tick();
+        Ok(Flow::Continue)
     }
-    Ok(report(
-        process,
-        sched,
-        policy_now,
-        &l,
-        &stats,
-        cleanup.removed,
-    ))
+
+    fn status(&self) -> (Counters, &TimingStats) {
+        let counters = Counters {
+            ticks: self.l.ticks,
+            overruns: self.l.overruns,
+            missed: self.l.missed,
+        };
+        (counters, &self.stats)
+    }
+
+    fn finish(self, run: Run) -> Result<ProcessReport, NodeError> {
+        let l = &self.l;
+        Ok(ProcessReport {
+            process: run.process.to_string(),
+            scheduling: run.scheduling,
+            policy: run.policy,
+            ticks: l.ticks,
+            overruns: l.overruns,
+            missed: l.missed,
+            waiting: l.waiting,
+            late: l.late,
+            rejected: l.rejected,
+            safe: l.safe_ticks,
+            stale: l.stale,
+            device_retries: self.hw.retries(),
+            cleaned_up: run.cleaned_up,
+            timing: self.stats.summary(),
+        })
+    }
 }
 
-/// Lockstep: wait for a `start` request; `false` if stopped first.
-fn wait_for_start(
-    request_sub: &crane_ipc::Sub<RequestSample>,
-    process: crane_ipc::ProcessKind,
-    shutdown: &Shutdown,
-) -> Result<bool, NodeError> {
-    loop {
-        let Requests { start, stop, .. } = requests(request_sub, process)?;
-        if stop || shutdown.requested() {
-            return Ok(false);
-        }
-        if start {
-            return Ok(true);
-        }
-        sleep_until_ns(monotonic_ns() + 1_000_000);
-    }
-}
-
+/// The loop's counters and what the next sensor sample says of the last tick.
 #[derive(Debug)]
 struct Loop {
     ticks: u64,
@@ -374,7 +482,6 @@ struct Loop {
     stale: u64,
     connected: bool,
     held_zero: bool,
-    safe: bool,
     safe_ticks: u64,
     last_force_n: f64,
     last_command_seq: u64,
@@ -393,36 +500,9 @@ impl Default for Loop {
             stale: 0,
             connected: false,
             held_zero: false,
-            // The device starts in its safe state: the first armed verdict enables it.
-            safe: true,
             safe_ticks: 0,
             last_force_n: 0.0,
             last_command_seq: crane_ipc::NO_COMMAND,
         }
-    }
-}
-
-fn report(
-    process: &str,
-    scheduling: String,
-    policy: crane_tick::SchedPolicy,
-    l: &Loop,
-    stats: &TimingStats,
-    cleaned_up: u64,
-) -> ProcessReport {
-    ProcessReport {
-        process: process.to_string(),
-        scheduling,
-        policy,
-        ticks: l.ticks,
-        overruns: l.overruns,
-        missed: l.missed,
-        waiting: l.waiting,
-        late: l.late,
-        rejected: l.rejected,
-        safe: l.safe_ticks,
-        stale: l.stale,
-        cleaned_up,
-        timing: stats.summary(),
     }
 }

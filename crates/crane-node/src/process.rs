@@ -1,7 +1,8 @@
 //! What the thin process binaries share: command-line flags, logging, configuration,
 //! exit codes.
 
-use crate::common::{NodeError, ProcessReport};
+use crate::error::NodeError;
+use crate::report::ProcessReport;
 use crane_config::Config;
 use crane_tick::Shutdown;
 use std::path::PathBuf;
@@ -126,6 +127,7 @@ pub fn finish(process: &str, result: Result<ProcessReport, NodeError>) -> ExitCo
                 ticks = report.ticks,
                 overruns = report.overruns,
                 missed = report.missed,
+                device_retries = report.device_retries,
                 "stopped"
             );
             ExitCode::SUCCESS

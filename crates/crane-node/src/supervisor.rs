@@ -16,20 +16,22 @@
 //!
 //! The supervisor waits for nothing but sensor samples: it never depends on the
 //! controller's health to trip (a controller that stops answering trips the command
-//! age check). Nothing in the loop allocates, locks, logs or does file I/O.
+//! age check). Nothing in the loop allocates, locks, logs or does file I/O. The loop
+//! runs inside [`crate::runner`]: one step is one wake-up.
 
-use crate::common::{
-    NodeError, ProcessReport, join, realtime_config, requests, scheduling, status_sample,
-};
+use crate::error::NodeError;
+use crate::report::ProcessReport;
+use crate::runner::{self, Flow, Operator, Run, Scheduling, Setup, Task};
+use crate::status::Counters;
 use crane_config::Config;
 use crane_envelope::{
     Envelope, Latch, LatchState, Observation, ResetRefusal, Transient, TripCause, Verdict,
 };
 use crane_ipc::{
-    CommandSample, NO_TICK, ProcessKind, Reason, SensorSample, SupervisorSample, SupervisorState,
-    sensor_flags,
+    CommandSample, NO_TICK, ProcessKind, Reason, Rig, SensorSample, SupervisorSample,
+    SupervisorState, sensor_flags,
 };
-use crane_tick::{Shutdown, TimingStats, enter_realtime, monotonic_ns};
+use crane_tick::{Shutdown, TimingStats, monotonic_ns};
 use std::time::Duration;
 
 /// How long one wait for a sample lasts before the loop looks at requests and the
@@ -181,136 +183,200 @@ fn observation(s: &SensorSample, command: Option<(u64, f64)>) -> Observation {
 /// Run the supervisor of `config` until stopped (SIGINT/SIGTERM or a `stop` request).
 pub fn run_supervisor(config: &Config, shutdown: &Shutdown) -> Result<ProcessReport, NodeError> {
     let rt = &config.runtime;
-    let process = ProcessKind::Supervisor.binary();
-    let (rig, cleanup) = join(&rt.service_prefix, process)?;
-    // Taken first: a second supervisor on this rig stops here.
-    let verdict_pub = rig.supervisor()?.publisher(&rig)?;
-    // Small on purpose: a supervisor stalled for more than about SENSOR_BUFFER ticks
-    // loses samples, and the gap trips it when it resumes (docs/safety.md).
-    let sensor_sub = rig.sensor()?.subscriber(SENSOR_BUFFER)?;
-    let command_sub = rig.command()?.subscriber(256)?;
-    let ready = rig.sensor_ready()?.listener()?;
-    let answer = rig.answer()?.notifier()?;
-    let request_sub = rig.request()?.subscriber(16)?;
-    let setpoint_sub = rig.setpoint()?.subscriber(16)?;
-    let status_pub = rig.status()?.publisher(&rig)?;
-
-    let limits = config.supervisor.limits;
-    let max_age = limits.max_command_age_ticks;
-    let mut latch = Latch::new(Envelope::new(limits), config.supervisor.reset)
-        .with_eq15(
-            Transient::new(config.metrics.envelope, config.control.period_s),
-            config.supervisor.eq15,
-        )
-        .with_recovery(config.supervisor.recovery);
-    let mut commands = Box::new(Commands::new());
-    let mut history = History {
-        resets: 0,
-        refusals: 0,
-        refusal: (Reason::None, 0.0, 0.0),
-        estops: 0,
+    let setup = Setup {
+        process: ProcessKind::Supervisor,
+        prefix: &rt.service_prefix,
+        scheduling: Scheduling::Realtime(&rt.supervisor),
     };
+    runner::run(setup, |rig| SupervisorTask::open(rig, config, shutdown))
+}
 
-    let guard = enter_realtime(process, &realtime_config(&rt.supervisor))?;
-    let (policy_now, sched) = scheduling(Some(guard.grant()));
-    tracing::info!(
-        prefix = rt.service_prefix,
-        scheduling = sched,
-        max_swing_deg = limits.max_swing_rad.to_degrees(),
-        x4_limit = limits.x4_limit(),
-        "{process} running, tripped until an operator's reset"
-    );
+/// The supervisor's ports on the rig, besides the operator's.
+struct Ports {
+    verdict_pub: crane_ipc::Pub<SupervisorSample>,
+    sensor_sub: crane_ipc::Sub<SensorSample>,
+    command_sub: crane_ipc::Sub<CommandSample>,
+    ready: crane_ipc::Listen,
+    answer: crane_ipc::Notify,
+    setpoint_sub: crane_ipc::Sub<crane_ipc::SetpointSample>,
+}
 
-    let mut stats = TimingStats::new();
-    let mut judged: u64 = 0;
-    let mut lost: u64 = 0;
-    let mut last: Option<u64> = None;
-    let mut reset_pending = false;
-    let mut recover_pending = false;
-    crate::service::ready();
-    while !shutdown.requested() {
-        crate::service::beat();
-        // Woken by a sample or by the idle timeout: either way, look at everything.
-        ready.wait(IDLE_WAIT)?;
-        let woke_ns = monotonic_ns();
-        let a = requests(&request_sub, ProcessKind::Supervisor)?;
-        if a.stop {
-            break;
-        }
-        if a.estop {
-            latch.estop();
-            history.estops = history.estops.saturating_add(1);
-        }
-        reset_pending |= a.reset;
-        recover_pending |= a.recover;
-        setpoint_sub.drain(|s| latch.set_target(s.target_m))?;
-        command_sub.drain(|c| commands.insert(&c))?;
+/// The supervisor loop as a [`Task`]: one step is one wake-up.
+struct SupervisorTask<'a> {
+    ports: Ports,
+    config: &'a Config,
+    shutdown: &'a Shutdown,
+    latch: Latch,
+    /// Boxed: the ring is 16 KiB, kept off the stack.
+    commands: Box<Commands>,
+    history: History,
+    stats: TimingStats,
+    judged: u64,
+    lost: u64,
+    last: Option<u64>,
+    reset_pending: bool,
+    recover_pending: bool,
+}
+
+impl<'a> SupervisorTask<'a> {
+    fn open(rig: &Rig, config: &'a Config, shutdown: &'a Shutdown) -> Result<Self, NodeError> {
+        let ports = Ports {
+            // Taken first: a second supervisor on this rig stops here.
+            verdict_pub: rig.supervisor()?.publisher(rig)?,
+            // Small on purpose: a supervisor stalled for more than about SENSOR_BUFFER
+            // ticks loses samples, and the gap trips it when it resumes (docs/safety.md).
+            sensor_sub: rig.sensor()?.subscriber(SENSOR_BUFFER)?,
+            command_sub: rig.command()?.subscriber(256)?,
+            ready: rig.sensor_ready()?.listener()?,
+            answer: rig.answer()?.notifier()?,
+            setpoint_sub: rig.setpoint()?.subscriber(16)?,
+        };
+        let sc = &config.supervisor;
+        let latch = Latch::new(Envelope::new(sc.limits), sc.reset)
+            .with_eq15(
+                Transient::new(config.metrics.envelope, config.control.period_s),
+                sc.eq15,
+            )
+            .with_recovery(sc.recovery);
+        Ok(SupervisorTask {
+            ports,
+            config,
+            shutdown,
+            latch,
+            commands: Box::new(Commands::new()),
+            history: History {
+                resets: 0,
+                refusals: 0,
+                refusal: (Reason::None, 0.0, 0.0),
+                estops: 0,
+            },
+            stats: TimingStats::new(),
+            judged: 0,
+            lost: 0,
+            last: None,
+            reset_pending: false,
+            recover_pending: false,
+        })
+    }
+
+    /// Judge every sensor sample that came in, in order; the newest one's `seq`.
+    fn judge(&mut self, woke_ns: u64) -> Result<Option<u64>, NodeError> {
+        let max_age = self.config.supervisor.limits.max_command_age_ticks;
         let mut newest: Option<u64> = None;
-        sensor_sub.drain(|s| {
+        let (latch, commands, stats) = (&mut self.latch, &self.commands, &mut self.stats);
+        let (last, lost, judged) = (&mut self.last, &mut self.lost, &mut self.judged);
+        self.ports.sensor_sub.drain(|s| {
             latch.observe(&observation(&s, commands.for_tick(s.seq, max_age)));
-            if let Some(l) = last
+            if let Some(l) = *last
                 && s.seq > l + 1
             {
-                lost += s.seq - l - 1;
+                *lost += s.seq - l - 1;
             }
-            last = Some(s.seq);
+            *last = Some(s.seq);
             newest = Some(s.seq);
-            judged += 1;
+            *judged += 1;
             stats.lateness.record_ns(woke_ns.saturating_sub(s.stamp_ns));
         })?;
-        if newest.is_some() && (reset_pending || recover_pending) {
-            // Both asked: a reset that the state allows arms at once; otherwise the
-            // recovery is tried.
-            let outcome = match latch.reset() {
-                Err(_) if recover_pending => latch.recover(),
-                other => other,
-            };
-            (reset_pending, recover_pending) = (false, false);
-            match outcome {
-                Ok(()) => history.resets = history.resets.saturating_add(1),
-                Err(r) => {
-                    history.refusals = history.refusals.saturating_add(1);
-                    history.refusal = refusal_fields(r);
-                }
+        Ok(newest)
+    }
+
+    /// The pending reset or recovery, decided against the newest sample.
+    fn decide_pending(&mut self) {
+        // Both asked: a reset that the state allows arms at once; otherwise the
+        // recovery is tried.
+        let outcome = match self.latch.reset() {
+            Err(_) if self.recover_pending => self.latch.recover(),
+            other => other,
+        };
+        (self.reset_pending, self.recover_pending) = (false, false);
+        let h = &mut self.history;
+        match outcome {
+            Ok(()) => h.resets = h.resets.saturating_add(1),
+            Err(r) => {
+                h.refusals = h.refusals.saturating_add(1);
+                h.refusal = refusal_fields(r);
             }
+        }
+    }
+}
+
+impl Task for SupervisorTask<'_> {
+    type Report = ProcessReport;
+
+    fn started(&mut self, run: &Run) {
+        let limits = self.config.supervisor.limits;
+        tracing::info!(
+            prefix = self.config.runtime.service_prefix,
+            scheduling = run.scheduling,
+            max_swing_deg = limits.max_swing_rad.to_degrees(),
+            x4_limit = limits.x4_limit(),
+            "{} running, tripped until an operator's reset",
+            run.process
+        );
+    }
+
+    fn step(&mut self, operator: &mut Operator) -> Result<Flow, NodeError> {
+        if self.shutdown.requested() {
+            return Ok(Flow::Stop);
+        }
+        // Woken by a sample or by the idle timeout: either way, look at everything.
+        self.ports.ready.wait(IDLE_WAIT)?;
+        let woke_ns = monotonic_ns();
+        let a = operator.requests()?;
+        if a.stop {
+            return Ok(Flow::Stop);
+        }
+        if a.estop {
+            self.latch.estop();
+            self.history.estops = self.history.estops.saturating_add(1);
+        }
+        self.reset_pending |= a.reset;
+        self.recover_pending |= a.recover;
+        let (latch, commands) = (&mut self.latch, &mut self.commands);
+        self.ports
+            .setpoint_sub
+            .drain(|s| latch.set_target(s.target_m))?;
+        self.ports.command_sub.drain(|c| commands.insert(&c))?;
+        let newest = self.judge(woke_ns)?;
+        if newest.is_some() && (self.reset_pending || self.recover_pending) {
+            self.decide_pending();
         }
         // A verdict for the newest sample; with none new, only an e-stop is worth
         // telling at once (on the last tick judged).
-        if let Some(seq) = newest.or(last.filter(|_| a.estop)) {
-            verdict_pub.send(verdict_sample(seq, &latch, &history))?;
-            answer.notify()?;
-            stats.compute.record_ns(monotonic_ns() - woke_ns);
+        if let Some(seq) = newest.or(self.last.filter(|_| a.estop)) {
+            self.ports
+                .verdict_pub
+                .send(verdict_sample(seq, &self.latch, &self.history))?;
+            self.ports.answer.notify()?;
+            self.stats.compute.record_ns(monotonic_ns() - woke_ns);
         }
-        if a.report {
-            let counters = crate::common::Counters {
-                ticks: judged,
-                overruns: 0,
-                missed: lost,
-            };
-            status_pub.send(status_sample(
-                ProcessKind::Supervisor,
-                policy_now,
-                counters,
-                &stats,
-            ))?;
-        }
+        Ok(Flow::Continue)
     }
-    tracing::info!(
-        trips = latch.trips(),
-        resets = history.resets,
-        recoveries = latch.recoveries(),
-        refusals = history.refusals,
-        "{process} stopping (the I/O process goes to its safe state without verdicts)"
-    );
-    Ok(ProcessReport::of_loop(
-        process,
-        (policy_now, sched),
-        judged,
-        0,
-        lost,
-        cleanup.removed,
-        stats.summary(),
-    ))
+
+    fn status(&self) -> (Counters, &TimingStats) {
+        let counters = Counters::without_overruns(self.judged, self.lost);
+        (counters, &self.stats)
+    }
+
+    fn finish(self, run: Run) -> Result<ProcessReport, NodeError> {
+        tracing::info!(
+            trips = self.latch.trips(),
+            resets = self.history.resets,
+            recoveries = self.latch.recoveries(),
+            refusals = self.history.refusals,
+            "{} stopping (the I/O process goes to its safe state without verdicts)",
+            run.process
+        );
+        Ok(ProcessReport::of_loop(
+            run.process,
+            (run.policy, run.scheduling),
+            self.judged,
+            0,
+            self.lost,
+            run.cleaned_up,
+            self.stats.summary(),
+        ))
+    }
 }
 
 #[cfg(test)]
