@@ -207,7 +207,7 @@ impl<'a, D: IoDevice> IoTask<'a, D> {
         }
     }
 
-    /// 1. The tick's deadline and when the loop woke for it.
+    /// Step 1 of a tick: its deadline and when the loop woke for it.
     fn wait_for_deadline(&mut self) -> (u64, u64) {
         match self.ticker.as_mut() {
             Some(t) => {
@@ -220,7 +220,7 @@ impl<'a, D: IoDevice> IoTask<'a, D> {
         }
     }
 
-    /// 2. Publish `sensor[k]` and notify; when it was done.
+    /// Step 2: publish `sensor[k]` and notify; when it was done.
     fn publish(
         &self,
         reading: &Reading,
@@ -270,7 +270,7 @@ impl<'a, D: IoDevice> IoTask<'a, D> {
         Ok(monotonic_ns())
     }
 
-    /// 3. Wait for `command[k]` and `supervisor[k]`, bounded.
+    /// Step 3: wait for `command[k]` and `supervisor[k]`, bounded.
     fn wait_for_answers(
         &mut self,
         k: u64,
@@ -307,8 +307,8 @@ impl<'a, D: IoDevice> IoTask<'a, D> {
         }
     }
 
-    /// 4. The fail-safe rules, decided as the force is about to be applied (a stall
-    /// anywhere in this tick makes it late).
+    /// Step 4: the fail-safe rules, decided as the force is about to be applied (a
+    /// stall anywhere in this tick makes it late).
     fn decide(&self, reading: &Reading, k: u64, deadline_ns: u64) -> TickDecision {
         self.rule.decide(&TickInputs {
             tick: k,
@@ -334,7 +334,7 @@ impl<'a, D: IoDevice> IoTask<'a, D> {
         })
     }
 
-    /// 4. Put out what the decision allows, and count what it says.
+    /// Step 4, continued: put out what the decision allows, and count what it says.
     fn actuate(&mut self, decision: &TickDecision, k: u64) -> Result<(), NodeError> {
         let safe = decision.safe.is_some();
         let out = self.hw.output(safe, decision.force_n)?;

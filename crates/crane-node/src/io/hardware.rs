@@ -127,7 +127,6 @@ mod tests {
 
     /// A device whose accesses fail as scripted (in call order; then all succeed), and
     /// which remembers what it was asked.
-    #[derive(Default)]
     struct Fake {
         failures: VecDeque<Option<FaultKind>>,
         forces: Vec<f64>,
@@ -135,6 +134,14 @@ mod tests {
     }
 
     impl Fake {
+        fn failing(failures: impl IntoIterator<Item = Option<FaultKind>>) -> Self {
+            Fake {
+                failures: failures.into_iter().collect(),
+                forces: Vec::new(),
+                enabled: false,
+            }
+        }
+
         fn next(&mut self) -> Result<(), FakeError> {
             match self.failures.pop_front().flatten() {
                 Some(kind) => Err(FakeError(kind)),
@@ -193,15 +200,12 @@ mod tests {
 
     #[test]
     fn a_retryable_error_holds_zero_force_for_its_tick_and_a_fatal_one_stops() {
-        let mut fake = Fake::default();
         // Tick 0: the read fails (zero goes out); tick 1: enable fails (zero goes
         // out); tick 2: the force fails and so does the zero after it; tick 3: all
         // well; tick 4: a fatal read.
-        fake.failures = [
+        let mut fake = Fake::failing([
             RETRY, OK, OK, RETRY, OK, OK, OK, RETRY, RETRY, OK, OK, FATAL,
-        ]
-        .into_iter()
-        .collect();
+        ]);
         let mut hw = Hardware::new(&mut fake);
         assert!(!tick(&mut hw, 5.0).unwrap(), "tick 0");
         assert!(hw.safe(), "still safe");
@@ -231,9 +235,10 @@ mod tests {
 
     #[test]
     fn retryable_errors_on_too_many_ticks_in_a_row_stop() {
-        let mut fake = Fake::default();
-        fake.failures =
-            std::iter::repeat_n(RETRY, 2 * MAX_RETRYABLE_IN_A_ROW as usize + 2).collect();
+        let mut fake = Fake::failing(std::iter::repeat_n(
+            RETRY,
+            2 * MAX_RETRYABLE_IN_A_ROW as usize + 2,
+        ));
         let mut hw = Hardware::new(&mut fake);
         for _ in 0..MAX_RETRYABLE_IN_A_ROW {
             assert!(!tick(&mut hw, 5.0).unwrap());
