@@ -50,7 +50,7 @@ fn decoded<T: bytemuck::Pod>(file: &RunFile, id: u16, path: &Path) -> Result<Vec
 
 /// Read and decode a run file. A damaged or cut-short file is read up to the problem,
 /// which is reported in [`Run::warnings`] with its byte offset; gap records whose ranges
-/// cannot be true are set apart as damage ([`gap_bounds`]) and reported there too.
+/// cannot be true are set apart as damage (docs/run-file.md, "Implausible gap records") and reported there too.
 pub fn load(path: &Path) -> Result<Run, RunsError> {
     let bytes = std::fs::read(path).map_err(|source| RunsError::Read {
         path: path.to_path_buf(),

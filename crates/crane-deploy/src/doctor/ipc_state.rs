@@ -136,7 +136,7 @@ fn node_census(clean: bool) -> Result<NodeCensus, String> {
                 Ok(()) | Err(NodeCleanupFailure::ResourcesAlreadyCleanedUp) => census.removed += 1,
                 Err(e) => {
                     census.dead += 1;
-                    census.clean_errors.push(format!("{e:?}"));
+                    census.clean_errors.push(e.to_string());
                 }
             },
             NodeState::Dead(_) => census.dead += 1,
