@@ -294,6 +294,7 @@ impl Log {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crane_ipc::channels::{SENSOR, SETPOINT};
     use std::io::Write;
 
     /// A disk with `room` bytes left: a write takes what fits, then fails with ENOSPC;
@@ -432,8 +433,8 @@ mod tests {
         assert_eq!(footer.note, "closed cleanly: stopped by a stop request");
         assert_eq!(sink.out.syncs, 1);
         let r = report(&log, &sink);
-        assert_eq!(r.records["sensor"], 18);
-        assert_eq!(r.received["sensor"], 18);
+        assert_eq!(r.records[SENSOR.name], 18);
+        assert_eq!(r.received[SENSOR.name], 18);
         assert_eq!(r.dropped, 0);
         assert_eq!(r.end_note.as_deref(), Some(footer.note.as_str()));
     }
@@ -476,10 +477,10 @@ mod tests {
         assert_eq!(footer.records[3], (channel::SETPOINT, 1));
         assert_eq!(run.channel(channel::SENSOR).count(), 150);
         let r = report(&log, &sink);
-        assert_eq!(r.records["sensor"], 150, "written");
-        assert_eq!(r.received["sensor"], 400, "received");
-        assert_eq!(r.dropped_records["sensor"], 250);
-        assert_eq!(r.dropped_records["setpoint"], 1);
+        assert_eq!(r.records[SENSOR.name], 150, "written");
+        assert_eq!(r.received[SENSOR.name], 400, "received");
+        assert_eq!(r.dropped_records[SENSOR.name], 250);
+        assert_eq!(r.dropped_records[SETPOINT.name], 1);
         assert_eq!(r.dropped, 251);
         assert_eq!(r.end_note.as_deref(), Some(footer.note.as_str()));
         assert_eq!(
@@ -511,7 +512,7 @@ mod tests {
         );
         assert_eq!(footer.records[0], (channel::SENSOR, 10));
         let r = report(&log, &sink);
-        assert_eq!((r.records["sensor"], r.received["sensor"]), (10, 30));
+        assert_eq!((r.records[SENSOR.name], r.received[SENSOR.name]), (10, 30));
         assert_eq!(r.dropped, 20);
         log.record(channel::SETPOINT, &SetpointSample::default());
         log.flush(&mut sink);
