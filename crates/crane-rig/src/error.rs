@@ -38,11 +38,6 @@ pub enum RigError {
 }
 
 impl RigError {
-    /// A failure, from any error, in words.
-    pub fn failed(e: impl std::fmt::Display) -> RigError {
-        RigError::Failed(e.to_string())
-    }
-
     /// The user's input was at fault (exit code 2), not the rig.
     pub fn is_input(&self) -> bool {
         match self {

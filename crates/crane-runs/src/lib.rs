@@ -7,8 +7,10 @@
 //!   [`report`], [`export`] as CSV, [`replay`] through a controller;
 //! - [`words`]: the supervisor's reason codes in an operator's words and units.
 //!
-//! It prints nothing: results come back as data with a text form ([`std::fmt::Display`]
-//! or a function returning `String`) and failures as [`RunsError`].
+//! Results come back as data with a text form ([`std::fmt::Display`] or a function
+//! returning `String`) and failures as [`RunsError`]. The one thing it writes itself is
+//! a warning on stderr when a move's time-optimal reference cannot be computed
+//! ([`optimal::score`]): the move is still scored, without that figure.
 
 mod error;
 pub mod export;

@@ -46,14 +46,6 @@ pub fn overrides(
     out
 }
 
-/// `config` with each layer laid over it in turn ([`Config::with_layers`]).
-pub fn apply_layers<'a>(
-    config: &Config,
-    layers: impl IntoIterator<Item = (&'a str, toml::Table)>,
-) -> Result<Config, Failure> {
-    Ok(config.with_layers(layers)?)
-}
-
 /// Refuse a `--duration` outside `0 < seconds <= 86400`.
 pub fn check_duration(duration_s: f64) -> Result<(), Failure> {
     if duration_s > 0.0 && duration_s <= MAX_DURATION_S {
@@ -63,11 +55,6 @@ pub fn check_duration(duration_s: f64) -> Result<(), Failure> {
             "--duration {duration_s} is not allowed: 0 < seconds <= {MAX_DURATION_S}"
         )))
     }
-}
-
-/// Control periods in `duration_s`.
-pub fn ticks(config: &Config, duration_s: f64) -> u64 {
-    config.ticks(duration_s)
 }
 
 /// One move of the configured controller on the configured simulated crane

@@ -100,5 +100,5 @@ fn effective(config: &Config, args: &RigArgs) -> Result<Config, Failure> {
     if let Some(prefix) = &args.prefix {
         layers.push(("--prefix", crane_config::prefix_layer(prefix)));
     }
-    moves::apply_layers(config, layers)
+    Ok(config.with_layers(layers)?)
 }

@@ -9,11 +9,12 @@ use crane_runs::summary::{self as report, RunSummary, Scored};
 
 pub fn run(config: &Config, args: &SimArgs) -> Result<(), Failure> {
     moves::check_duration(args.run.duration)?;
-    let config = moves::apply_layers(
-        config,
-        moves::overrides(args.controller, args.run.target, args.friction_ff),
-    )?;
-    let ticks = moves::ticks(&config, args.run.duration);
+    let config = config.with_layers(moves::overrides(
+        args.controller,
+        args.run.target,
+        args.friction_ff,
+    ))?;
+    let ticks = config.ticks(args.run.duration);
 
     let mut trajectory = Trajectory::create(args.csv.as_deref())?;
     let metrics = moves::simulate(&config, ticks, |rec| trajectory.write(rec))?;
