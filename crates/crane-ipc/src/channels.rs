@@ -12,6 +12,7 @@
 //! | `setpoint` | 8 | 16 | 16 | 1 | overwrite oldest |
 //! | `request` | 8 | 16 | 16 | 0 | overwrite oldest |
 //! | `status` | 8 | 16 | 64 | 0 | overwrite oldest |
+//! | `action` | 16 | 16 | 64 | 0 | overwrite oldest |
 //!
 //! - **A slow subscriber never stalls the loop**: safe overflow is on everywhere, so a
 //!   publisher writing into a full subscriber buffer overwrites that subscriber's oldest
@@ -39,6 +40,11 @@
 //!   for that.)
 //! - **History 1 on `setpoint`**: a controller restarted mid-run gets the target of a
 //!   still-running `cranectl run` or `cranectl move --hold`.
+//! - **`action` answers the operator**: the process that acts on a set-point (the
+//!   controller) or a request (the supervisor) publishes what it did, for whom, and
+//!   why not if it refused. A `cranectl move` exits once answered, and the sample it
+//!   sent lives in its memory, gone with it; the answer lives on in a long-lived
+//!   publisher, so the logger records every operator action (docs/run-file.md).
 //! - The events `sensor-ready` (the I/O process wakes the controller and supervisor)
 //!   and `answer` (they wake the I/O process) carry no data; the channels do.
 //!
@@ -49,7 +55,8 @@
 // them.
 pub use crate::errors::{EventError, Iceoryx2Error, IpcError, PortError};
 use crate::samples::{
-    CommandSample, RequestSample, SensorSample, SetpointSample, StatusSample, SupervisorSample,
+    ActionSample, CommandSample, RequestSample, SensorSample, SetpointSample, StatusSample,
+    SupervisorSample,
 };
 use iceoryx2::node::NodeView;
 use iceoryx2::port::listener::Listener;
@@ -250,6 +257,15 @@ pub const REQUEST: ChannelSpec = ChannelSpec {
 /// `status`.
 pub const STATUS: ChannelSpec = ChannelSpec {
     name: "status",
+    max_publishers: MAX_SUBSCRIBERS,
+    max_subscribers: MAX_SUBSCRIBERS,
+    max_buffer: 64,
+    history: 0,
+};
+
+/// `action`.
+pub const ACTION: ChannelSpec = ChannelSpec {
+    name: "action",
     max_publishers: MAX_SUBSCRIBERS,
     max_subscribers: MAX_SUBSCRIBERS,
     max_buffer: 64,
@@ -619,6 +635,10 @@ impl Rig {
     /// `status`.
     pub fn status(&self) -> Result<Channel<StatusSample>, IpcError> {
         self.channel(STATUS)
+    }
+    /// `action`.
+    pub fn action(&self) -> Result<Channel<ActionSample>, IpcError> {
+        self.channel(ACTION)
     }
     /// Event `sensor-ready`.
     pub fn sensor_ready(&self) -> Result<Event, IpcError> {

@@ -23,5 +23,7 @@ pub use channels::{
     use_iceoryx2_config,
 };
 pub use errors::{EventError, Iceoryx2Error, IpcError, PortError};
-pub use protocol::{ProcessKind, Reason, RequestKind, SupervisorState, UnknownCode};
+pub use protocol::{
+    ActionKind, Outcome, ProcessKind, Reason, RequestKind, SupervisorState, UnknownCode,
+};
 pub use samples::*;

@@ -109,6 +109,81 @@ wire_enum! {
 }
 
 wire_enum! {
+    /// What an operator asked for, as [`crate::ActionSample::kind`] records it.
+    ActionKind, "action kind" {
+        /// A new target (`cranectl move`, `cranectl run`'s set-point).
+        Move = 1,
+        /// `cranectl estop`.
+        Estop = 2,
+        /// `cranectl reset`.
+        Reset = 3,
+        /// `cranectl reset --recover`.
+        Recover = 4,
+        /// A stop request.
+        Stop = 5,
+    }
+}
+
+impl ActionKind {
+    /// Its name, as the exports and reports write it.
+    pub fn name(self) -> &'static str {
+        match self {
+            ActionKind::Move => "move",
+            ActionKind::Estop => "estop",
+            ActionKind::Reset => "reset",
+            ActionKind::Recover => "recover",
+            ActionKind::Stop => "stop",
+        }
+    }
+}
+
+wire_enum! {
+    /// What came of an operator's action ([`crate::ActionSample::outcome`]).
+    Outcome, "outcome" {
+        /// Taken (a move that waits for the supervisor to arm is taken too: the
+        /// sample's `state` says so).
+        Accepted = 1,
+        /// Refused: the sample's `reason`, `value` and `limit` say why.
+        Refused = 2,
+    }
+}
+
+impl Outcome {
+    /// Its name, as the exports and reports write it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Outcome::Accepted => "accepted",
+            Outcome::Refused => "refused",
+        }
+    }
+}
+
+impl RequestKind {
+    /// Its name, as the exports and reports write it.
+    pub fn name(self) -> &'static str {
+        match self {
+            RequestKind::Start => "start",
+            RequestKind::Stop => "stop",
+            RequestKind::Estop => "estop",
+            RequestKind::Reset => "reset",
+            RequestKind::Report => "report",
+            RequestKind::Recover => "recover",
+        }
+    }
+
+    /// The operator action it is, if it is one (start and report are not).
+    pub fn action(self) -> Option<ActionKind> {
+        match self {
+            RequestKind::Stop => Some(ActionKind::Stop),
+            RequestKind::Estop => Some(ActionKind::Estop),
+            RequestKind::Reset => Some(ActionKind::Reset),
+            RequestKind::Recover => Some(ActionKind::Recover),
+            RequestKind::Start | RequestKind::Report => None,
+        }
+    }
+}
+
+wire_enum! {
     /// Which process a status belongs to or a request is for
     /// ([`crate::StatusSample::process`], [`crate::RequestSample::target_process`],
     /// where 0 means every process).
@@ -238,6 +313,13 @@ mod tests {
         for p in ProcessKind::ALL {
             assert_eq!(ProcessKind::try_from(p.code()), Ok(*p));
         }
+        for a in ActionKind::ALL {
+            assert_eq!(ActionKind::try_from(a.code()), Ok(*a));
+        }
+        for o in Outcome::ALL {
+            assert_eq!(Outcome::try_from(o.code()), Ok(*o));
+        }
+        assert!(ActionKind::try_from(0).is_err());
         for code in [0, 1, 17, 99, 100, 101, 200, 201, 202, 203, 204] {
             assert_eq!(Reason::try_from(code).map(Reason::code), Ok(code));
         }

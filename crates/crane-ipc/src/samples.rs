@@ -8,7 +8,9 @@
 //! instead of misreading the bytes. The size assertions at the bottom of this file make
 //! an accidental layout change a compile error.
 
-use crate::protocol::{ProcessKind, Reason, RequestKind, SupervisorState, UnknownCode};
+use crate::protocol::{
+    ActionKind, Outcome, ProcessKind, Reason, RequestKind, SupervisorState, UnknownCode,
+};
 use bytemuck::{Pod, Zeroable};
 use iceoryx2::prelude::ZeroCopySend;
 use serde::{Deserialize, Serialize};
@@ -223,8 +225,11 @@ impl SupervisorSample {
 }
 
 /// `setpoint`: a target position from an operator.
+///
+/// Version 2 added `sender_pid` (and `reserved`) after the fields of version 1, which a
+/// run file of version 1 holds as 24-byte records (`crane-runs` reads both).
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend, Pod, Zeroable)]
-#[type_name("crane_rt::SetpointSample.v1")]
+#[type_name("crane_rt::SetpointSample.v2")]
 #[repr(C)]
 pub struct SetpointSample {
     /// Counter of the publisher.
@@ -233,11 +238,31 @@ pub struct SetpointSample {
     pub stamp_ns: u64,
     /// Target trolley position, m.
     pub target_m: f64,
+    /// The process id of the sender (0: not known, a record of version 1).
+    pub sender_pid: u32,
+    /// Zero.
+    pub reserved: u32,
+}
+
+impl SetpointSample {
+    /// A set-point to `target_m` from this process, stamped `stamp_ns`.
+    pub fn new(target_m: f64, stamp_ns: u64) -> Self {
+        SetpointSample {
+            seq: 0,
+            stamp_ns,
+            target_m,
+            sender_pid: std::process::id(),
+            reserved: 0,
+        }
+    }
 }
 
 /// Operator requests from `cranectl`.
+///
+/// Version 2 added `sender_pid` (and `reserved`) after the fields of version 1, as in
+/// [`SetpointSample`].
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend, Pod, Zeroable)]
-#[type_name("crane_rt::RequestSample.v1")]
+#[type_name("crane_rt::RequestSample.v2")]
 #[repr(C)]
 pub struct RequestSample {
     /// Counter of the publisher.
@@ -248,16 +273,23 @@ pub struct RequestSample {
     pub kind: u32,
     /// The [`ProcessKind`] code of the process it is for; 0 = every process.
     pub target_process: u32,
+    /// The process id of the sender (0: not known, a record of version 1).
+    pub sender_pid: u32,
+    /// Zero.
+    pub reserved: u32,
 }
 
 impl RequestSample {
-    /// A request of `kind` for `target` (`None`: every process), stamped now.
+    /// A request of `kind` for `target` (`None`: every process) from this process,
+    /// stamped `stamp_ns`.
     pub fn new(kind: RequestKind, target: Option<ProcessKind>, stamp_ns: u64) -> Self {
         RequestSample {
             seq: 0,
             stamp_ns,
             kind: kind.code(),
             target_process: target.map_or(0, ProcessKind::code),
+            sender_pid: std::process::id(),
+            reserved: 0,
         }
     }
 
@@ -269,6 +301,131 @@ impl RequestSample {
     /// Whether it is for a process of kind `me` (for it, or for every process).
     pub fn is_for(&self, me: ProcessKind) -> bool {
         self.target_process == 0 || self.target_process == me.code()
+    }
+}
+
+/// [`ActionSample::state`] when the answering process knew no supervisor state.
+pub const NO_STATE: u32 = u32::MAX;
+
+/// `action`: what a process did with an operator's set-point or request, published by
+/// the process that acted on it (the controller for a set-point; the supervisor for an
+/// e-stop, a reset, a recovery or a stop). The sender's own sample lives in the
+/// sender's memory and is gone when a short-lived `cranectl move` exits; this one is
+/// published by a process that lives on, so the logger cannot miss it, and it says
+/// who sent what and what came of it.
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend, Pod, Zeroable)]
+#[type_name("crane_rt::ActionSample.v1")]
+#[repr(C)]
+pub struct ActionSample {
+    /// Counter of the answering process.
+    pub seq: u64,
+    /// CLOCK_MONOTONIC when it acted, ns.
+    pub stamp_ns: u64,
+    /// The `seq` of the set-point or request answered (its publisher's counter).
+    pub request_seq: u64,
+    /// The `stamp_ns` of the set-point or request answered.
+    pub request_stamp_ns: u64,
+    /// The sensor tick it took effect at ([`NO_TICK`]: none seen yet).
+    pub tick: u64,
+    /// A move's target, m (0 for the other kinds).
+    pub target_m: f64,
+    /// Refused: the offending value (as the reason's unit says).
+    pub value: f64,
+    /// Refused: the limit it broke.
+    pub limit: f64,
+    /// The sender's process id (0: not known).
+    pub sender_pid: u32,
+    /// [`ActionKind`] code.
+    pub kind: u32,
+    /// [`ProcessKind`] code of the process that answered.
+    pub by: u32,
+    /// [`Outcome`] code.
+    pub outcome: u32,
+    /// Refused: why ([`Reason`] code); accepted: 0.
+    pub reason: u32,
+    /// The supervisor's [`SupervisorState`] code after it ([`NO_STATE`]: unknown).
+    pub state: u32,
+}
+
+impl ActionSample {
+    /// `by`'s acceptance of a `kind` sent by `sender_pid` as its sample `request_seq`
+    /// stamped `request_stamp_ns`; no tick, no state, not yet numbered or stamped.
+    pub fn accepted(
+        kind: ActionKind,
+        by: ProcessKind,
+        sender_pid: u32,
+        request_seq: u64,
+        request_stamp_ns: u64,
+    ) -> Self {
+        ActionSample {
+            seq: 0,
+            stamp_ns: 0,
+            request_seq,
+            request_stamp_ns,
+            tick: NO_TICK,
+            target_m: 0.0,
+            value: 0.0,
+            limit: 0.0,
+            sender_pid,
+            kind: kind.code(),
+            by: by.code(),
+            outcome: Outcome::Accepted.code(),
+            reason: Reason::None.code(),
+            state: NO_STATE,
+        }
+    }
+
+    /// The acceptance of the request `q` (of the action `kind`) by `by`.
+    pub fn of_request(q: &RequestSample, kind: ActionKind, by: ProcessKind) -> Self {
+        Self::accepted(kind, by, q.sender_pid, q.seq, q.stamp_ns)
+    }
+
+    /// The same, refused: `reason`, the offending `value` and the `limit` it broke.
+    pub fn refused(self, reason: Reason, value: f64, limit: f64) -> Self {
+        ActionSample {
+            outcome: Outcome::Refused.code(),
+            reason: reason.code(),
+            value,
+            limit,
+            ..self
+        }
+    }
+
+    /// What was asked.
+    pub fn kind(&self) -> Result<ActionKind, UnknownCode> {
+        ActionKind::try_from(self.kind)
+    }
+
+    /// Who answered.
+    pub fn by(&self) -> Result<ProcessKind, UnknownCode> {
+        ProcessKind::try_from(self.by)
+    }
+
+    /// What came of it.
+    pub fn outcome(&self) -> Result<Outcome, UnknownCode> {
+        Outcome::try_from(self.outcome)
+    }
+
+    /// Why it was refused ([`Reason::None`] when accepted).
+    pub fn reason(&self) -> Result<Reason, UnknownCode> {
+        Reason::try_from(self.reason)
+    }
+
+    /// The supervisor's state after it, if known.
+    pub fn state(&self) -> Option<SupervisorState> {
+        SupervisorState::try_from(self.state).ok()
+    }
+
+    /// Whether it answers the set-point `s`.
+    pub fn answers_setpoint(&self, s: &SetpointSample) -> bool {
+        self.kind == ActionKind::Move.code()
+            && self.sender_pid == s.sender_pid
+            && self.request_stamp_ns == s.stamp_ns
+    }
+
+    /// Whether it answers the request `q`.
+    pub fn answers_request(&self, q: &RequestSample) -> bool {
+        self.sender_pid == q.sender_pid && self.request_stamp_ns == q.stamp_ns
     }
 }
 
@@ -342,8 +499,9 @@ impl StatusSample {
 const _: () = assert!(size_of::<SensorSample>() == 128);
 const _: () = assert!(size_of::<CommandSample>() == 152);
 const _: () = assert!(size_of::<SupervisorSample>() == 120);
-const _: () = assert!(size_of::<SetpointSample>() == 24);
-const _: () = assert!(size_of::<RequestSample>() == 24);
+const _: () = assert!(size_of::<SetpointSample>() == 32);
+const _: () = assert!(size_of::<RequestSample>() == 32);
+const _: () = assert!(size_of::<ActionSample>() == 88);
 const _: () = assert!(size_of::<PercentilesNs>() == 40);
 const _: () = assert!(size_of::<StatusSample>() == 168);
 const _: () = assert!(align_of::<SensorSample>() == 8);

@@ -92,8 +92,7 @@ fn a_late_setpoint_subscriber_gets_the_last_target() {
         publisher
             .send(SetpointSample {
                 seq,
-                stamp_ns: 0,
-                target_m,
+                ..SetpointSample::new(target_m, 0)
             })
             .unwrap();
     }
@@ -102,8 +101,7 @@ fn a_late_setpoint_subscriber_gets_the_last_target() {
     publisher
         .send(SetpointSample {
             seq: 2,
-            stamp_ns: 0,
-            target_m: 0.4,
+            ..SetpointSample::new(0.4, 0)
         })
         .unwrap();
     let mut got = Vec::new();

@@ -10,8 +10,10 @@
 //! operator sends a set-point the law holds the trolley where the first sample found
 //! it; a trip cancels the move; while the supervisor is "recovering" the recovery law
 //! (`[control.recovery]`, limited to `supervisor.recovery_max_force_n`) holds where the
-//! recovery began and damps the swing. Each sample's `seq` is checked: samples it never
-//! saw are counted. The loop runs inside [`crate::runner`]: one step is one wake-up.
+//! recovery began and damps the swing. A set-point outside the rail
+//! (`supervisor.rail_min_m`, `supervisor.rail_max_m`) is refused; each is answered on
+//! `action` with the tick it took effect at. Each sample's `seq` is checked: samples it
+//! never saw are counted. The loop runs inside [`crate::runner`]: one step is one wake-up.
 
 use crate::error::NodeError;
 use crate::intent::{Intent, Law, Plan, Supervision, SupervisorMode};
@@ -20,8 +22,10 @@ use crate::runner::{self, Flow, Operator, Run, Scheduling, Setup, Task};
 use crate::status::Counters;
 use crane_config::{Config, WakeMode};
 use crane_control::{AnyController, Command, Limited, Lqr, Setpoint};
+use crane_envelope::Check;
 use crane_ipc::{
-    CommandSample, ProcessKind, Rig, SensorSample, SupervisorSample, SupervisorState, command_flags,
+    ActionKind, ActionSample, CommandSample, NO_STATE, ProcessKind, Reason, Rig, SensorSample,
+    SetpointSample, SupervisorSample, SupervisorState, command_flags,
 };
 use crane_plant::State;
 use crane_tick::{Shutdown, Ticker, TimingStats, monotonic_ns};
@@ -61,6 +65,8 @@ pub fn run_controller(config: &Config, shutdown: &Shutdown) -> Result<ProcessRep
             last: None,
             intent: Intent::new(),
             verdict: None,
+            latest_state: NO_STATE,
+            answers: 0,
         })
     })
 }
@@ -71,8 +77,9 @@ struct Ports {
     sensor_sub: crane_ipc::Sub<SensorSample>,
     ready: crane_ipc::Listen,
     answer: crane_ipc::Notify,
-    setpoint_sub: crane_ipc::Sub<crane_ipc::SetpointSample>,
+    setpoint_sub: crane_ipc::Sub<SetpointSample>,
     verdict_sub: crane_ipc::Sub<SupervisorSample>,
+    action_pub: crane_ipc::Pub<ActionSample>,
 }
 
 impl Ports {
@@ -84,6 +91,7 @@ impl Ports {
             answer: rig.answer()?.notifier()?,
             setpoint_sub: rig.setpoint()?.subscriber(16)?,
             verdict_sub: rig.supervisor()?.subscriber(16)?,
+            action_pub: rig.action()?.publisher(rig)?,
         })
     }
 }
@@ -104,6 +112,10 @@ struct ControllerTask<'a> {
     last: Option<SensorSample>,
     intent: Intent,
     verdict: Option<Supervision>,
+    /// The newest verdict's state code ([`NO_STATE`] before the first).
+    latest_state: u32,
+    /// Answers published on `action`.
+    answers: u64,
 }
 
 /// How a wait for the next sample ended.
@@ -180,6 +192,50 @@ impl ControllerTask<'_> {
             return Ok(None); // the I/O process is closing: it waits for no answer
         }
         Ok(Some(sample))
+    }
+
+    /// Take the operator's new set-points (one outside the rail is refused) and answer
+    /// each on `action`, with the tick `seq` they take effect at.
+    fn take_setpoints(&mut self, seq: u64) -> Result<(), NodeError> {
+        let limits = &self.config.supervisor.limits;
+        let (rail_min_m, rail_max_m) = (limits.rail_min_m, limits.rail_max_m);
+        let (intent, answers, state) = (&mut self.intent, &mut self.answers, self.latest_state);
+        let action_pub = &self.ports.action_pub;
+        let mut sent = Ok(());
+        self.ports.setpoint_sub.drain(|s| {
+            let a = ActionSample::accepted(
+                ActionKind::Move,
+                ProcessKind::Controller,
+                s.sender_pid,
+                s.seq,
+                s.stamp_ns,
+            );
+            let a = match s.target_m {
+                // NaN is below every limit: refused with the low one.
+                t if t.is_nan() || t < rail_min_m => {
+                    a.refused(Reason::Check(Check::RailLow.code()), t, rail_min_m)
+                }
+                t if t > rail_max_m => {
+                    a.refused(Reason::Check(Check::RailHigh.code()), t, rail_max_m)
+                }
+                t => {
+                    intent.set_target(t);
+                    a
+                }
+            };
+            *answers += 1;
+            if sent.is_ok() {
+                sent = action_pub.send(ActionSample {
+                    seq: *answers,
+                    stamp_ns: monotonic_ns(),
+                    tick: seq,
+                    target_m: s.target_m,
+                    state,
+                    ..a
+                });
+            }
+        })?;
+        Ok(sent?)
     }
 
     /// Step the law the plan names on `sample`; the command and the time it took.
@@ -280,13 +336,12 @@ impl Task for ControllerTask<'_> {
         let Some(sample) = self.take_sample(woke_ns)? else {
             return Ok(Flow::Continue);
         };
-        let (intent, verdict) = (&mut self.intent, &mut self.verdict);
-        self.ports
-            .setpoint_sub
-            .drain(|s| intent.set_target(s.target_m))?;
-        self.ports
-            .verdict_sub
-            .drain(|v| *verdict = Some(supervision(&v)))?;
+        let (verdict, state) = (&mut self.verdict, &mut self.latest_state);
+        self.ports.verdict_sub.drain(|v| {
+            *verdict = Some(supervision(&v));
+            *state = v.state;
+        })?;
+        self.take_setpoints(sample.seq)?;
         let plan = self.intent.plan(sample.x_m, self.verdict);
         let (c, compute_ns) = self.control(&sample, &plan);
         self.ports

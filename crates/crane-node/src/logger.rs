@@ -167,6 +167,9 @@ impl<'a> LoggerTask<'a> {
             verdict: rig.supervisor()?.observer(tick_buffer)?,
             setpoint: rig.setpoint()?.observer(16)?,
             status: rig.status()?.observer(64)?,
+            action: rig
+                .action()?
+                .observer(crane_ipc::channels::ACTION.max_buffer)?,
         };
         let path = &file.path;
         let header = record::header(config, &file.run_id, unix_ns(file.start), monotonic_ns());

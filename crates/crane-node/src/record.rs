@@ -9,7 +9,8 @@ use bytemuck::Pod;
 use crane_config::Config;
 use crane_ipc::channels::{self, ChannelSpec};
 use crane_ipc::{
-    CommandSample, RequestSample, SensorSample, SetpointSample, StatusSample, SupervisorSample,
+    ActionSample, CommandSample, RequestSample, SensorSample, SetpointSample, StatusSample,
+    SupervisorSample,
 };
 use crane_runfile::{ChannelInfo, Header};
 use iceoryx2::prelude::ZeroCopySend;
@@ -28,6 +29,8 @@ pub mod channel {
     pub const REQUEST: u16 = 5;
     /// `status`.
     pub const STATUS: u16 = 6;
+    /// `action`.
+    pub const ACTION: u16 = 7;
 }
 
 /// The iceoryx2 type name of a sample (`crane_rt::SensorSample.v1`, ...).
@@ -50,13 +53,14 @@ fn info<T: ZeroCopySend + Pod>(id: u16, name: &str) -> ChannelInfo {
 }
 
 /// Every channel a run file records: its run-file id and the rig channel it records.
-const RECORDED: [(u16, ChannelSpec); 6] = [
+const RECORDED: [(u16, ChannelSpec); 7] = [
     (channel::SENSOR, channels::SENSOR),
     (channel::COMMAND, channels::COMMAND),
     (channel::SUPERVISOR, channels::SUPERVISOR),
     (channel::SETPOINT, channels::SETPOINT),
     (channel::REQUEST, channels::REQUEST),
     (channel::STATUS, channels::STATUS),
+    (channel::ACTION, channels::ACTION),
 ];
 
 /// The name of the channel with run-file id `id` (the rig channel's name), if any.
@@ -77,6 +81,7 @@ pub fn channels() -> Vec<ChannelInfo> {
         info::<SetpointSample>(channel::SETPOINT, name(channel::SETPOINT)),
         info::<RequestSample>(channel::REQUEST, name(channel::REQUEST)),
         info::<StatusSample>(channel::STATUS, name(channel::STATUS)),
+        info::<ActionSample>(channel::ACTION, name(channel::ACTION)),
     ]
 }
 

@@ -5,7 +5,7 @@ use crate::error::NodeError;
 use crane_ipc::{ProcessKind, RequestKind, RequestSample};
 
 /// The operator requests addressed to one process since the last look.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Requests {
     /// `start` (lockstep).
     pub start: bool,
@@ -19,6 +19,9 @@ pub struct Requests {
     pub reset: bool,
     /// `recover` (the supervisor).
     pub recover: bool,
+    /// The newest sample of each kind, by [`RequestKind::code`]: who asked, and when
+    /// (the supervisor answers them on the `action` channel).
+    samples: [Option<RequestSample>; 7],
 }
 
 impl Requests {
@@ -27,6 +30,11 @@ impl Requests {
     pub fn note(&mut self, q: &RequestSample, me: ProcessKind) {
         if !q.is_for(me) {
             return;
+        }
+        if let Ok(kind) = q.kind()
+            && let Some(slot) = self.samples.get_mut(kind.code() as usize)
+        {
+            *slot = Some(*q);
         }
         match q.kind() {
             Ok(RequestKind::Start) => self.start = true,
@@ -37,6 +45,11 @@ impl Requests {
             Ok(RequestKind::Recover) => self.recover = true,
             Err(_) => {}
         }
+    }
+
+    /// The newest request of `kind` noted, if any.
+    pub fn sample(&self, kind: RequestKind) -> Option<RequestSample> {
+        self.samples.get(kind.code() as usize).copied().flatten()
     }
 }
 

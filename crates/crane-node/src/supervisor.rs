@@ -4,7 +4,8 @@
 //! One wake-up (on `sensor-ready`):
 //! 1. operator requests: an e-stop trips at once; a reset or a recovery is kept pending
 //!    and decided on the next sample (it needs a state to judge); a new set-point
-//!    restarts the clock of the optional eq. (15) check;
+//!    restarts the clock of the optional eq. (15) check. Each e-stop, reset, recovery
+//!    and stop is answered on `action` (accepted, or refused and why) once decided;
 //! 2. new commands go into a ring indexed by tick, so each sample is judged with the
 //!    newest command that answers it or an earlier tick (never a later one);
 //! 3. every sensor sample that came in is judged in order (a backlog after a stall is
@@ -28,8 +29,8 @@ use crane_envelope::{
     Envelope, Latch, LatchState, Observation, ResetRefusal, Transient, TripCause, Verdict,
 };
 use crane_ipc::{
-    CommandSample, NO_TICK, ProcessKind, Reason, Rig, SensorSample, SupervisorSample,
-    SupervisorState, sensor_flags,
+    ActionKind, ActionSample, CommandSample, NO_TICK, ProcessKind, Reason, RequestKind,
+    RequestSample, Rig, SensorSample, SupervisorSample, SupervisorState, sensor_flags,
 };
 use crane_tick::{Shutdown, TimingStats, monotonic_ns};
 use std::time::Duration;
@@ -199,6 +200,7 @@ struct Ports {
     ready: crane_ipc::Listen,
     answer: crane_ipc::Notify,
     setpoint_sub: crane_ipc::Sub<crane_ipc::SetpointSample>,
+    action_pub: crane_ipc::Pub<ActionSample>,
 }
 
 /// The supervisor loop as a [`Task`]: one step is one wake-up.
@@ -214,8 +216,11 @@ struct SupervisorTask<'a> {
     judged: u64,
     lost: u64,
     last: Option<u64>,
-    reset_pending: bool,
-    recover_pending: bool,
+    /// A reset or recovery asked for, decided on the next sample.
+    reset_pending: Option<RequestSample>,
+    recover_pending: Option<RequestSample>,
+    /// Answers published on `action`.
+    answers: u64,
 }
 
 impl<'a> SupervisorTask<'a> {
@@ -230,6 +235,7 @@ impl<'a> SupervisorTask<'a> {
             ready: rig.sensor_ready()?.listener()?,
             answer: rig.answer()?.notifier()?,
             setpoint_sub: rig.setpoint()?.subscriber(16)?,
+            action_pub: rig.action()?.publisher(rig)?,
         };
         let sc = &config.supervisor;
         let latch = Latch::new(Envelope::new(sc.limits), sc.reset)
@@ -254,8 +260,9 @@ impl<'a> SupervisorTask<'a> {
             judged: 0,
             lost: 0,
             last: None,
-            reset_pending: false,
-            recover_pending: false,
+            reset_pending: None,
+            recover_pending: None,
+            answers: 0,
         })
     }
 
@@ -280,15 +287,16 @@ impl<'a> SupervisorTask<'a> {
         Ok(newest)
     }
 
-    /// The pending reset or recovery, decided against the newest sample.
-    fn decide_pending(&mut self) {
-        // Both asked: a reset that the state allows arms at once; otherwise the
-        // recovery is tried.
-        let outcome = match self.latch.reset() {
-            Err(_) if self.recover_pending => self.latch.recover(),
+    /// The pending reset or recovery, decided against the newest sample, and answered.
+    fn decide_pending(&mut self) -> Result<(), NodeError> {
+        let (reset, recover) = (self.reset_pending.take(), self.recover_pending.take());
+        // A reset that the state allows arms at once; otherwise, if asked, the recovery
+        // is tried.
+        let first = self.latch.reset();
+        let outcome = match first {
+            Err(_) if recover.is_some() => self.latch.recover(),
             other => other,
         };
-        (self.reset_pending, self.recover_pending) = (false, false);
         let h = &mut self.history;
         match outcome {
             Ok(()) => h.resets = h.resets.saturating_add(1),
@@ -297,6 +305,41 @@ impl<'a> SupervisorTask<'a> {
                 h.refusal = refusal_fields(r);
             }
         }
+        if let Some(q) = reset {
+            self.answer(&q, ActionKind::Reset, first.err())?;
+        }
+        if let Some(q) = recover {
+            self.answer(&q, ActionKind::Recover, outcome.err())?;
+        }
+        Ok(())
+    }
+
+    /// Publish what came of the operator's request `q` (`refused`: why not).
+    fn answer(
+        &mut self,
+        q: &RequestSample,
+        kind: ActionKind,
+        refused: Option<ResetRefusal>,
+    ) -> Result<(), NodeError> {
+        let mut a = ActionSample::of_request(q, kind, ProcessKind::Supervisor);
+        if let Some(r) = refused {
+            let (reason, value, limit) = refusal_fields(r);
+            a = a.refused(reason, value, limit);
+        }
+        self.answers += 1;
+        let state = match self.latch.state() {
+            LatchState::Armed => SupervisorState::Armed,
+            LatchState::Recovering => SupervisorState::Recovering,
+            LatchState::Tripped(_) => SupervisorState::Tripped,
+        };
+        self.ports.action_pub.send(ActionSample {
+            seq: self.answers,
+            stamp_ns: monotonic_ns(),
+            tick: self.last.unwrap_or(NO_TICK),
+            state: state.code(),
+            ..a
+        })?;
+        Ok(())
     }
 }
 
@@ -323,23 +366,29 @@ impl Task for SupervisorTask<'_> {
         self.ports.ready.wait(IDLE_WAIT)?;
         let woke_ns = monotonic_ns();
         let a = operator.requests()?;
-        if a.stop {
+        if let Some(q) = a.sample(RequestKind::Stop) {
+            self.answer(&q, ActionKind::Stop, None)?;
             return Ok(Flow::Stop);
         }
-        if a.estop {
+        if let Some(q) = a.sample(RequestKind::Estop) {
             self.latch.estop();
             self.history.estops = self.history.estops.saturating_add(1);
+            self.answer(&q, ActionKind::Estop, None)?;
         }
-        self.reset_pending |= a.reset;
-        self.recover_pending |= a.recover;
+        if let Some(q) = a.sample(RequestKind::Reset) {
+            self.reset_pending = Some(q);
+        }
+        if let Some(q) = a.sample(RequestKind::Recover) {
+            self.recover_pending = Some(q);
+        }
         let (latch, commands) = (&mut self.latch, &mut self.commands);
         self.ports
             .setpoint_sub
             .drain(|s| latch.set_target(s.target_m))?;
         self.ports.command_sub.drain(|c| commands.insert(&c))?;
         let newest = self.judge(woke_ns)?;
-        if newest.is_some() && (self.reset_pending || self.recover_pending) {
-            self.decide_pending();
+        if newest.is_some() && (self.reset_pending.is_some() || self.recover_pending.is_some()) {
+            self.decide_pending()?;
         }
         // A verdict for the newest sample; with none new, only an e-stop is worth
         // telling at once (on the last tick judged).

@@ -133,21 +133,19 @@ fn the_process_loops_allocate_only_what_iceoryx2_allocates_per_sample() {
     }
     // Armed on sample 0, so the loops run their normal path (force applied).
     requests
-        .send(RequestSample {
-            seq: 0,
-            stamp_ns: 0,
-            kind: RequestKind::Reset.code(),
-            target_process: ProcessKind::Supervisor.code(),
-        })
+        .send(RequestSample::new(
+            RequestKind::Reset,
+            Some(ProcessKind::Supervisor),
+            0,
+        ))
         .unwrap();
     while marks[0].load(Ordering::SeqCst) == 0 {
         requests
-            .send(RequestSample {
-                seq: 0,
-                stamp_ns: 0,
-                kind: RequestKind::Start.code(),
-                target_process: ProcessKind::Simulator.code(),
-            })
+            .send(RequestSample::new(
+                RequestKind::Start,
+                Some(ProcessKind::Simulator),
+                0,
+            ))
             .unwrap();
         std::thread::sleep(Duration::from_millis(5));
     }

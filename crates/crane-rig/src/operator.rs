@@ -4,7 +4,7 @@
 use crate::RigError;
 use crane_envelope::Check;
 use crane_ipc::{
-    CommandSample, ProcessKind, Reason, RequestKind, RequestSample, Rig, SensorSample,
+    CommandSample, Outcome, ProcessKind, Reason, RequestKind, RequestSample, Rig, SensorSample,
     SetpointSample, StatusSample, SupervisorSample, SupervisorState, policy,
 };
 use crane_runs::reason_text;
@@ -366,12 +366,35 @@ const LISTEN: Duration = Duration::from_millis(300);
 /// How long `move` waits for the controller to take the target.
 const ACK_TIMEOUT: Duration = Duration::from_secs(5);
 
-/// `cranectl move`: send the controller on `prefix` a new target, and wait until its
-/// commands show it took it: the tick it did.
-pub fn move_to(prefix: &str, target_m: f64) -> Result<u64, RigError> {
-    if !target_m.is_finite() || target_m.abs() > 1.0e3 {
+/// The rail's allowed travel, as the configuration gives it (`supervisor.rail_min_m`
+/// and `supervisor.rail_max_m`): a target outside it is refused before it is sent.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Rail {
+    /// Lowest position allowed, m.
+    pub min_m: f64,
+    /// Highest position allowed, m.
+    pub max_m: f64,
+}
+
+/// What came of `cranectl move`.
+#[derive(Debug, Clone, Copy)]
+pub struct MoveTaken {
+    /// The tick at which the controller took the target.
+    pub tick: u64,
+    /// The supervisor's state when it did (recovering: the move waits for the
+    /// recovery to end).
+    pub state: Option<SupervisorState>,
+}
+
+/// `cranectl move`: send the controller on `prefix` a new target within `rail`, and wait
+/// for its answer. Refused before sending: a target outside the rail (an input error)
+/// and a tripped supervisor (reset first); refused by the controller: its reason.
+pub fn move_to(prefix: &str, target_m: f64, rail: Rail) -> Result<MoveTaken, RigError> {
+    if !(target_m >= rail.min_m && target_m <= rail.max_m) {
         return Err(RigError::Input(format!(
-            "target {target_m} m is not allowed: -1000 <= metres <= 1000 (finite)"
+            "target {target_m} m is outside the rail: supervisor.rail_min_m = {} m <= target \
+             <= supervisor.rail_max_m = {} m",
+            rail.min_m, rail.max_m
         )));
     }
     let (rig, _) = Rig::open(prefix, "cranectl-move")?;
@@ -381,27 +404,55 @@ pub fn move_to(prefix: &str, target_m: f64) -> Result<u64, RigError> {
             "no controller is running on prefix {prefix:?}: nothing would follow the set-point"
         )));
     }
-    let commands = rig.command()?.subscriber(64)?;
+    let verdicts = rig.supervisor()?.observer(4)?;
+    match latest(&verdicts, ANSWER_TIMEOUT)? {
+        None => {
+            return Err(RigError::Failed(format!(
+                "no supervisor verdict on prefix {prefix:?} within {} s: without one the I/O \
+                 process holds its safe state and nothing would move",
+                ANSWER_TIMEOUT.as_secs()
+            )));
+        }
+        Some(v) if !v.permits_force() => {
+            return Err(RigError::Failed(format!(
+                "the supervisor on prefix {prefix} is TRIPPED ({}): nothing would move; \
+                 reset first (`cranectl reset`, or `cranectl reset --recover`)",
+                reason_text(v.reason, v.value, v.limit)
+            )));
+        }
+        Some(_) => {}
+    }
+    let answers = rig
+        .action()?
+        .observer(crane_ipc::channels::ACTION.max_buffer)?;
     let publisher = setpoint.publisher(&rig)?;
-    publisher.send(SetpointSample {
-        seq: 0,
-        stamp_ns: monotonic_ns(),
-        target_m,
-    })?;
-    // The sample lives in this publisher's memory: stay until the controller has taken
-    // it, which its commands show.
+    let sent = SetpointSample::new(target_m, monotonic_ns());
+    publisher.send(sent)?;
+    // The sample lives in this publisher's memory: stay until the controller has
+    // answered it (and the answer, which the logger records, lives in the controller's).
     let until = Instant::now() + ACK_TIMEOUT;
     while Instant::now() < until {
-        let mut taken = None;
-        commands.drain(|c| {
-            if c.target_m == target_m {
-                taken = Some(c.seq);
+        let mut answer = None;
+        answers.drain(|a| {
+            if a.answers_setpoint(&sent) {
+                answer = Some(a);
             }
         })?;
-        if let Some(seq) = taken {
-            return Ok(seq);
+        match answer {
+            Some(a) if a.outcome() == Ok(Outcome::Accepted) => {
+                return Ok(MoveTaken {
+                    tick: a.tick,
+                    state: a.state(),
+                });
+            }
+            Some(a) => {
+                return Err(RigError::Failed(format!(
+                    "the controller on prefix {prefix} refused the target {target_m} m: {}",
+                    reason_text(a.reason, a.value, a.limit)
+                )));
+            }
+            None => std::thread::sleep(Duration::from_millis(2)),
         }
-        std::thread::sleep(Duration::from_millis(2));
     }
     Err(RigError::Failed(format!(
         "the controller on prefix {prefix:?} did not take the target within {} s (is the I/O process ticking?)",

@@ -4,7 +4,7 @@
 use crate::RigError;
 use crate::children::ChildEnd;
 use crane_node::{LoggerReport, ProcessReport};
-use crane_runs::{MonitorCounts, RunSummary};
+use crane_runs::{MonitorCounts, Scoring};
 use crane_tick::{DisplayNs, Percentiles};
 use serde::Serialize;
 use std::path::PathBuf;
@@ -16,10 +16,11 @@ pub struct RigOutcome {
     pub mode: &'static str,
     /// The service prefix it ran on.
     pub prefix: String,
-    /// The move, scored.
+    /// The moves, scored each against its own target, and the run's totals (the last
+    /// move's figures also at the top level of the JSON).
     #[serde(flatten)]
-    pub summary: RunSummary,
-    /// The ticks the move was to run (`summary.samples` says how many were scored).
+    pub scoring: Scoring,
+    /// The ticks the run was to score (`totals` and each move say how many were).
     pub move_ticks: u64,
     /// The monitor's view of the channels.
     pub monitor: MonitorCounts,
@@ -54,7 +55,12 @@ impl RigOutcome {
             parts.push(format!(
                 "interrupted by a signal after {} of the move's {} ticks: the rig was stopped in \
                  order, the I/O process first",
-                self.summary.metrics.samples, self.move_ticks
+                self.scoring
+                    .moves
+                    .iter()
+                    .map(|m| m.summary.metrics.samples)
+                    .sum::<u64>(),
+                self.move_ticks
             ));
         }
         parts.extend(self.problems.iter().cloned());
@@ -226,7 +232,7 @@ impl From<&RigOutcome> for BenchResult {
 pub fn bench_table(b: &BenchResult, o: &RigOutcome) -> String {
     let mut out = format!(
         "bench: {} ticks of the simulated rig in real time ({} controller, prefix {})\n",
-        b.ticks, o.summary.controller, o.prefix
+        b.ticks, o.scoring.last.controller, o.prefix
     );
     for (p, s) in &b.scheduling {
         out.push_str(&format!("  {p}: {s}\n"));

@@ -40,7 +40,7 @@ use crane_ipc::{
     SetpointSample, Sub, SupervisorSample,
 };
 use crane_node::LoggerReport;
-use crane_runs::{RunSummary, Score, Scored, Trajectory};
+use crane_runs::{Score, Scored, Scoring, Trajectory};
 use crane_tick::{Shutdown, monotonic_ns};
 use std::os::unix::process::ExitStatusExt;
 use std::path::PathBuf;
@@ -368,11 +368,10 @@ impl Session<'_> {
                 return Ok(());
             }
         }
-        self.setpoint_pub.send(SetpointSample {
-            seq: 0,
-            stamp_ns: monotonic_ns(),
-            target_m: self.config.control.target_m,
-        })?;
+        self.setpoint_pub.send(SetpointSample::new(
+            self.config.control.target_m,
+            monotonic_ns(),
+        ))?;
         if self.mode == Mode::Lockstep {
             // Joined is not yet running: the supervisor and the controller answer a
             // report request only from inside their loops (after their real-time
@@ -746,19 +745,18 @@ impl Session<'_> {
             });
         }
         let final_sample = score.finished();
-        let target_m = self.config.control.target_m;
-        let start_m = score.start_m().unwrap_or(self.config.plant.initial.x_m);
+        let start_m = self.config.plant.initial.x_m;
         let scored = if self.board {
             Scored::MeasuredState
         } else {
             Scored::TrueState
         };
-        let metrics = score.metrics();
+        let moves = score.moves();
         let trajectory = trajectory.finish()?;
         Ok(RigOutcome {
             mode: self.mode.name(),
             prefix: self.config.runtime.service_prefix.clone(),
-            summary: RunSummary::new(&self.config, start_m, target_m, metrics, scored),
+            scoring: Scoring::new(&self.config, moves, start_m, scored),
             move_ticks: self.ticks,
             monitor: counts,
             processes,

@@ -1,8 +1,9 @@
 //! What is known about a move and its record, for the operator's tools (`cranectl`):
 //!
-//! - scoring a move: [`summary`] (its metrics beside the time-optimal reference of
-//!   [`optimal`], as a table or JSON), [`score`] (a move scored from its samples as they
-//!   come, live or from a file), [`trajectory`] (the per-tick CSV of `sim` and `run`);
+//! - scoring the moves of a run: [`summary`] (each move's metrics beside the
+//!   time-optimal reference of [`optimal`], and the run's totals, as a table or JSON),
+//!   [`score`] (a run split into moves and scored from its samples as they come, live
+//!   or from a file), [`trajectory`] (the per-tick CSV of `sim` and `run`);
 //! - reading a run file back ([`load()`]) and what a control engineer does with it:
 //!   [`report`], [`export`] as CSV, [`replay`] through a controller;
 //! - [`words`]: the supervisor's reason codes in an operator's words and units.
@@ -25,7 +26,7 @@ pub mod words;
 
 pub use error::RunsError;
 pub use load::{Lifetime, Run, lifetimes, load};
-pub use score::{MonitorCounts, Score};
-pub use summary::{RunSummary, Scored};
+pub use score::{MonitorCounts, Score, ScoredMove};
+pub use summary::{MoveSummary, RunSummary, Scored, Scoring, Totals};
 pub use trajectory::Trajectory;
 pub use words::reason_text;

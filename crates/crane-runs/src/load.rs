@@ -4,7 +4,8 @@
 use crate::RunsError;
 use crane_config::Config;
 use crane_ipc::{
-    CommandSample, RequestSample, SensorSample, SetpointSample, StatusSample, SupervisorSample,
+    ActionSample, CommandSample, RequestSample, SensorSample, SetpointSample, StatusSample,
+    SupervisorSample,
 };
 use crane_node::record::{self, channel};
 use crane_runfile::{GapBounds, Record, RunFile, Sequenced};
@@ -30,23 +31,50 @@ pub struct Run {
     pub requests: Vec<RequestSample>,
     /// The processes' status samples.
     pub statuses: Vec<StatusSample>,
+    /// The answers to the operator's set-points and requests (none in files written
+    /// before the `action` channel was recorded).
+    pub actions: Vec<ActionSample>,
     /// What the reader has to say about the file (read up to a problem, not closed,
     /// damaged gap records), for the user to see.
     pub warnings: Vec<String>,
 }
 
 fn decoded<T: bytemuck::Pod>(file: &RunFile, id: u16, path: &Path) -> Result<Vec<T>, RunsError> {
+    decoded_grown::<T>(file, id, path, 0)
+}
+
+/// The records of channel `id` as `T`; a record up to `grown` bytes shorter than `T`
+/// is of the version before, whose fields are the first of `T`'s (the set-point and the
+/// request of version 1 lacked the sender's pid): the rest reads as zero.
+fn decoded_grown<T: bytemuck::Pod>(
+    file: &RunFile,
+    id: u16,
+    path: &Path,
+    grown: usize,
+) -> Result<Vec<T>, RunsError> {
     file.channel(id)
         .map(|r| {
-            record::decode::<T>(&r.payload).ok_or_else(|| RunsError::Record {
+            let len = r.payload.len();
+            let full = size_of::<T>();
+            let sample = if len < full && full - len <= grown {
+                let mut bytes = vec![0u8; full];
+                bytes[..len].copy_from_slice(&r.payload);
+                record::decode::<T>(&bytes)
+            } else {
+                record::decode::<T>(&r.payload)
+            };
+            sample.ok_or_else(|| RunsError::Record {
                 path: path.to_path_buf(),
                 offset: r.offset,
-                len: r.payload.len(),
+                len,
                 sample: std::any::type_name::<T>(),
             })
         })
         .collect()
 }
+
+/// Bytes the set-point and request samples grew by in version 2 (the sender's pid).
+const SENDER_FIELDS: usize = 8;
 
 /// Read and decode a run file. A damaged or cut-short file is read up to the problem,
 /// which is reported in [`Run::warnings`] with its byte offset; gap records whose ranges
@@ -89,9 +117,10 @@ pub fn load(path: &Path) -> Result<Run, RunsError> {
     }
     Ok(Run {
         path: path.to_path_buf(),
-        setpoints: decoded(&file, channel::SETPOINT, path)?,
-        requests: decoded(&file, channel::REQUEST, path)?,
+        setpoints: decoded_grown(&file, channel::SETPOINT, path, SENDER_FIELDS)?,
+        requests: decoded_grown(&file, channel::REQUEST, path, SENDER_FIELDS)?,
         statuses: decoded(&file, channel::STATUS, path)?,
+        actions: decoded(&file, channel::ACTION, path)?,
         sensors,
         commands,
         verdicts,

@@ -5,7 +5,7 @@
 use crate::RunsError;
 use crate::load::{Lifetime, Run, lifetimes};
 use crate::score::Score;
-use crate::summary::{self, RunSummary, Scored};
+use crate::summary::{self, Scored, Scoring};
 use crate::trajectory::Trajectory;
 use crate::words::reason_text;
 use crane_config::Config;
@@ -51,8 +51,9 @@ struct LifetimeReport {
     sensor_records: usize,
     command_records: usize,
     supervisor_records: usize,
+    /// Each move against its own target, the totals, and the last move's figures.
     #[serde(flatten)]
-    summary: RunSummary,
+    scoring: Scoring,
     timing: TimingFigures,
     trips: Vec<Trip>,
 }
@@ -85,8 +86,8 @@ fn channel_name(file: &RunFile, id: u16) -> String {
         .map_or_else(|| format!("channel {id}"), |c| c.name.clone())
 }
 
-/// One lifetime scored exactly as `cranectl run` scores a live run, to the target its
-/// commands worked to (that of `cranectl run --target`, or of the last `cranectl move`).
+/// One lifetime scored exactly as `cranectl run` scores a live run: split into moves
+/// where the controller took a new set-point, each against its own target.
 fn score_lifetime(r: &Run, l: &Lifetime) -> Result<LifetimeReport, RunsError> {
     let period_ns = (r.config.control.period_s * 1e9).round() as u64;
     // A simulated run's samples carry the true state; a board's do not.
@@ -94,15 +95,8 @@ fn score_lifetime(r: &Run, l: &Lifetime) -> Result<LifetimeReport, RunsError> {
         Some(s) if s.flags & crane_ipc::sensor_flags::TRUTH_VALID == 0 => Scored::MeasuredState,
         _ => Scored::TrueState,
     };
-    let target_m = l
-        .commands
-        .iter()
-        .rev()
-        .find(|c| c.flags & command_flags::HOLDING == 0)
-        .map_or(r.config.control.target_m, |c| c.target_m);
-    let mut config = r.config.clone();
-    config.control.target_m = target_m;
-    let mut score = Score::new(&config, l.sensors.len() as u64, scored);
+    let config = &r.config;
+    let mut score = Score::new(config, l.sensors.len() as u64, scored);
     for c in &l.commands {
         score.command(*c);
     }
@@ -161,9 +155,11 @@ fn score_lifetime(r: &Run, l: &Lifetime) -> Result<LifetimeReport, RunsError> {
         sensor_records: l.sensors.len(),
         command_records: l.commands.len(),
         supervisor_records: l.verdicts.len(),
-        summary: {
-            let start_m = score.start_m().unwrap_or(config.plant.initial.x_m);
-            RunSummary::new(&config, start_m, target_m, score.metrics(), scored)
+        scoring: {
+            let start_m = l.sensors.first().map_or(config.plant.initial.x_m, |s| {
+                s.true_state().unwrap_or_else(|| s.estimate()).x_m
+            });
+            Scoring::new(config, score.moves(), start_m, scored)
         },
         timing: TimingFigures {
             lateness: t.lateness,
@@ -231,7 +227,7 @@ fn report_json(rep: &Report) -> Result<serde_json::Value, serde_json::Error> {
 }
 
 fn write_scoring(f: &mut fmt::Formatter<'_>, l: &LifetimeReport, config: &Config) -> fmt::Result {
-    write!(f, "{}", summary::table(&l.summary, config))?;
+    write!(f, "{}", summary::scoring_table(&l.scoring, config))?;
     writeln!(f)?;
     writeln!(f, "timing (from the record):")?;
     if l.timing.lateness.count > 0 {

@@ -1,13 +1,19 @@
-//! Scoring a move from its samples as they come, live (`cranectl run`) or from a run
-//! file (`cranectl report`): the same pairing of each sensor sample with the command of
-//! its tick and the force applied over it, so both score a run identically.
+//! Scoring the moves of a run from its samples as they come, live (`cranectl run`) or
+//! from a run file (`cranectl report`): the same pairing of each sensor sample with the
+//! command of its tick and the force applied over it, so both score a run identically.
+//!
+//! A run is split into moves where the controller takes a new set-point: at the first
+//! command that works to a target other than the one before (a command that holds, at
+//! start-up or after a trip, ends the target before it, so the same target sent again
+//! is a new move). Each move is scored against its own target, from its first tick to
+//! the next move's.
 
 use crate::summary::Scored;
 use crate::trajectory::Trajectory;
 use crane_config::Config;
 use crane_control::{Command as LimitedCommand, Diagnostics};
 use crane_ipc::{CommandSample, SensorSample, SupervisorSample, command_flags, sensor_flags};
-use crane_metrics::{Metrics, MetricsAccumulator};
+use crane_metrics::{MetricSample, Metrics, MetricsAccumulator, MetricsSpec};
 use crane_sensing::Measurement;
 use crane_simulator::TickRecord;
 use serde::Serialize;
@@ -36,22 +42,52 @@ pub struct MonitorCounts {
     pub eq15_warnings: u32,
 }
 
-/// Scores the move from the samples as they come.
-pub struct Score {
+/// One move being scored.
+struct MoveScore {
+    start_tick: u64,
+    target_m: f64,
+    start_m: Option<f64>,
     accumulator: MetricsAccumulator,
+}
+
+/// One move of a run, scored against its own target.
+#[derive(Debug, Clone, Copy)]
+pub struct ScoredMove {
+    /// 1, 2, ... in the run.
+    pub number: usize,
+    /// The sensor tick it began at (the first command working to its target).
+    pub start_tick: u64,
+    /// Its start, s after the run's first move began.
+    pub start_s: f64,
+    /// Its target, m.
+    pub target_m: f64,
+    /// Where its first scored sample found the trolley, m.
+    pub start_m: f64,
+    /// Its metrics, with time from its own start.
+    pub metrics: Metrics,
+}
+
+/// Scores the moves from the samples as they come.
+pub struct Score {
+    spec: MetricsSpec,
     disturbance: crane_plant::Disturbance,
     period_s: f64,
     ticks: u64,
-    /// The sensor tick the move began at (the first command after the set-point).
+    /// The sensor tick the first move began at (the first command after the set-point).
     start: Option<u64>,
+    /// Where each move begins, `(tick, target)`, not yet reached by the scoring.
+    starts: VecDeque<(u64, f64)>,
+    /// The target of the newest command that was not holding (`None` after one that
+    /// held).
+    last_target: Option<f64>,
+    current: Option<MoveScore>,
+    done: Vec<ScoredMove>,
     /// Commands not yet paired with their tick.
     commands: VecDeque<CommandSample>,
     /// The previous sensor sample, waiting for the force of its tick.
     pending: Option<SensorSample>,
     last_seq: Option<u64>,
     scored: u64,
-    /// Where the first scored sample found the trolley.
-    start_m: Option<f64>,
     final_seen: bool,
     /// What was seen on the channels.
     pub counts: MonitorCounts,
@@ -59,19 +95,19 @@ pub struct Score {
 }
 
 impl Score {
-    /// A scorer of a move of `ticks` ticks to `config`'s target, on the state `scored` says.
+    /// A scorer of a run of `ticks` ticks from its first move on, on the state `scored`
+    /// says.
     pub fn new(config: &Config, ticks: u64, scored: Scored) -> Self {
         Score {
-            accumulator: MetricsAccumulator::new(
-                scored.spec(config),
-                config.control.target_m,
-                config.control.period_s,
-            ),
-            start_m: None,
+            spec: scored.spec(config),
             disturbance: config.plant.disturbance,
             period_s: config.control.period_s,
             ticks,
             start: None,
+            starts: VecDeque::new(),
+            last_target: None,
+            current: None,
+            done: Vec::new(),
             commands: VecDeque::new(),
             pending: None,
             last_seq: None,
@@ -85,8 +121,12 @@ impl Score {
     /// A command sample, kept until its tick's sensor sample is scored.
     pub fn command(&mut self, c: CommandSample) {
         self.counts.command_samples += 1;
-        if self.start.is_none() && c.flags & command_flags::HOLDING == 0 {
-            self.start = Some(c.seq);
+        if c.flags & command_flags::HOLDING != 0 {
+            self.last_target = None;
+        } else if self.last_target != Some(c.target_m) {
+            self.start.get_or_insert(c.seq);
+            self.starts.push_back((c.seq, c.target_m));
+            self.last_target = Some(c.target_m);
         }
         self.commands.push_back(c);
     }
@@ -118,12 +158,50 @@ impl Score {
                 self.counts.safe_state_ticks += 1;
             }
             let rec = record(&prev, command, s.applied_force_n, prev.seq - start, self);
-            self.start_m.get_or_insert(rec.truth.x_m);
-            self.accumulator.push(&rec.metric_sample());
+            let period_s = self.period_s;
+            if let Some(m) = self.move_at(prev.seq) {
+                m.start_m.get_or_insert(rec.truth.x_m);
+                m.accumulator.push(&MetricSample {
+                    t_s: (prev.seq - m.start_tick) as f64 * period_s,
+                    ..rec.metric_sample()
+                });
+            }
             trajectory.write(&rec);
             self.scored += 1;
         }
         self.pending = Some(s);
+    }
+
+    /// The move tick `seq` belongs to: a new one if a move began at or before it (none
+    /// before the first move's start).
+    fn move_at(&mut self, seq: u64) -> Option<&mut MoveScore> {
+        while let Some(&(tick, target_m)) = self.starts.front()
+            && (tick <= seq || self.current.is_none())
+        {
+            self.starts.pop_front();
+            self.finish_move();
+            self.current = Some(MoveScore {
+                start_tick: tick,
+                target_m,
+                start_m: None,
+                accumulator: MetricsAccumulator::new(self.spec, target_m, self.period_s),
+            });
+        }
+        self.current.as_mut()
+    }
+
+    fn finish_move(&mut self) {
+        if let Some(m) = self.current.take() {
+            let first = self.start.unwrap_or(m.start_tick);
+            self.done.push(ScoredMove {
+                number: self.done.len() + 1,
+                start_tick: m.start_tick,
+                start_s: m.start_tick.saturating_sub(first) as f64 * self.period_s,
+                target_m: m.target_m,
+                start_m: m.start_m.unwrap_or(m.target_m),
+                metrics: m.accumulator.finish(),
+            });
+        }
     }
 
     /// The command that answered tick `seq`, dropping older ones.
@@ -167,14 +245,10 @@ impl Score {
         self.final_seen
     }
 
-    /// Where the move started: the trolley at the first scored sample.
-    pub fn start_m(&self) -> Option<f64> {
-        self.start_m
-    }
-
-    /// The move's metrics.
-    pub fn metrics(self) -> Metrics {
-        self.accumulator.finish()
+    /// The moves, scored, in order (none if no move began, or none was scored).
+    pub fn moves(mut self) -> Vec<ScoredMove> {
+        self.finish_move();
+        self.done
     }
 }
 

@@ -29,7 +29,7 @@ pub fn run(config: &Config, args: &RigArgs) -> Result<(), Failure> {
     } else {
         emit(&format!(
             "{}\n{}{}",
-            summary::table(&outcome.summary, &config),
+            summary::scoring_table(&outcome.scoring, &config),
             timing_table(&outcome),
             run_file_lines(&outcome)
                 .map(|l| format!("\n{l}"))

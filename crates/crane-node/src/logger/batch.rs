@@ -6,7 +6,9 @@ use super::sink::{Output, Sink, Stop};
 use super::{LoggerReport, unix_ns};
 use crate::error::NodeError;
 use crate::record::{self, channel};
-use crane_ipc::{CommandSample, SensorSample, SetpointSample, StatusSample, SupervisorSample};
+use crane_ipc::{
+    ActionSample, CommandSample, SensorSample, SetpointSample, StatusSample, SupervisorSample,
+};
 use crane_runfile::{Footer, GapRecord};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -14,8 +16,8 @@ use std::time::SystemTime;
 
 /// Gap ranges kept for the report (all are in the file).
 const REPORTED_RANGES: usize = 100;
-/// Channels recorded: ids 1..=6 (index id - 1).
-const CHANNELS: usize = 6;
+/// Channels recorded: ids 1..=7 (index id - 1).
+const CHANNELS: usize = 7;
 /// Tick channels, with `seq` tracked: sensor, command, supervisor (ids 1..=3).
 const TICK_CHANNELS: usize = 3;
 
@@ -63,12 +65,13 @@ pub(super) struct Subs {
     pub(super) verdict: crane_ipc::Sub<SupervisorSample>,
     pub(super) setpoint: crane_ipc::Sub<SetpointSample>,
     pub(super) status: crane_ipc::Sub<StatusSample>,
+    pub(super) action: crane_ipc::Sub<ActionSample>,
 }
 
 /// The batch and the counters.
 pub(super) struct Log {
     batch: Vec<u8>,
-    /// Per channel id 1..=6 (index id - 1): records received, ...
+    /// Per channel id 1..=7 (index id - 1): records received, ...
     pub(super) received: [u64; CHANNELS],
     /// ... in the batch, not yet written, ...
     queued: [u64; CHANNELS],
@@ -145,12 +148,14 @@ impl Log {
             verdict,
             setpoint,
             status,
+            action,
         } = subs;
         sensor.drain(|s| self.tick(channel::SENSOR, s.seq, &s))?;
         command.drain(|c| self.tick(channel::COMMAND, c.seq, &c))?;
         verdict.drain(|v| self.tick(channel::SUPERVISOR, v.seq, &v))?;
         setpoint.drain(|s| self.record(channel::SETPOINT, &s))?;
         status.drain(|s| self.record(channel::STATUS, &s))?;
+        action.drain(|a| self.record(channel::ACTION, &a))?;
         Ok(())
     }
 
