@@ -290,3 +290,85 @@ fn record(
         disturbance_n: score.disturbance.force_n(t_s),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sensor(seq: u64, x_m: f64) -> SensorSample {
+        SensorSample {
+            seq,
+            stamp_ns: seq * 1_000_000,
+            x_m,
+            truth: [x_m, 0.0, 0.0, 0.0],
+            flags: sensor_flags::TRUTH_VALID,
+            ..SensorSample::default()
+        }
+    }
+
+    fn command(seq: u64, target_m: f64, holding: bool) -> CommandSample {
+        CommandSample {
+            seq,
+            target_m,
+            flags: if holding { command_flags::HOLDING } else { 0 },
+            ..CommandSample::default()
+        }
+    }
+
+    /// A trolley that sits at 0 while holding, then jumps to each target.
+    #[test]
+    fn a_run_is_split_at_each_new_target_and_each_move_is_scored_on_its_own() {
+        let config = Config::default_sim();
+        let mut score = Score::new(&config, 10_000, Scored::TrueState);
+        let mut none = Trajectory::create(None).unwrap();
+        // Ticks 0..100 hold; 100..1100 to 0.4; 1100..1400 holding after a trip at 0.4;
+        // 1400..2400 to 0.4 again (a new move); 2400..3400 to 0.1.
+        let plan = |k: u64| match k {
+            0..100 => (0.0, true),
+            100..1100 => (0.4, false),
+            1100..1400 => (0.4, true),
+            1400..2400 => (0.4, false),
+            _ => (0.1, false),
+        };
+        for k in 0..3400 {
+            let (target, holding) = plan(k);
+            score.command(command(k, target, holding));
+            let x = if k < 150 {
+                0.0
+            } else if k < 2450 {
+                0.4
+            } else {
+                0.1
+            };
+            score.sensor(sensor(k, x), &mut none);
+        }
+        let moves = score.moves();
+        let got: Vec<(usize, u64, f64, f64)> = moves
+            .iter()
+            .map(|m| (m.number, m.start_tick, m.target_m, m.start_m))
+            .collect();
+        assert_eq!(
+            got,
+            [(1, 100, 0.4, 0.0), (2, 1400, 0.4, 0.4), (3, 2400, 0.1, 0.4)]
+        );
+        // Each against its own target, its time from its own start: the first arrives
+        // 50 ticks in, the third too; the second starts where it ends.
+        let arrived: Vec<f64> = moves
+            .iter()
+            .map(|m| m.metrics.transport_time_s.unwrap())
+            .collect();
+        for (got, want) in arrived.iter().zip([0.05, 0.0, 0.05]) {
+            assert!((got - want).abs() < 1e-9, "{arrived:?}");
+        }
+        assert!(
+            moves
+                .iter()
+                .all(|m| m.metrics.final_position_error_m == 0.0)
+        );
+        assert!((moves[2].start_s - 2.3).abs() < 1e-9);
+        // Scored up to the next move's start (the last: the last sample but one, whose
+        // force the last carries).
+        let samples: Vec<u64> = moves.iter().map(|m| m.metrics.samples).collect();
+        assert_eq!(samples, [1300, 1000, 999]);
+    }
+}
