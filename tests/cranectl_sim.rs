@@ -82,7 +82,9 @@ fn sim_writes_the_trajectory_csv() {
     let mut lines = text.lines();
     let header = lines.next().expect("header");
     assert!(
-        header.starts_with("tick,t_s,x_m,v_m_per_s,theta_rad,omega_rad_per_s,"),
+        header.starts_with(
+            "seq,t_s,x_measured_m,v_estimated_m_per_s,theta_measured_rad,omega_estimated_rad_per_s,x_true_m,"
+        ),
         "{header}"
     );
     assert!(header.contains("force_n"));

@@ -94,18 +94,17 @@ fn a_lockstep_minute_is_logged_whole_and_replays_bit_for_bit() {
         replay.contains("replayed 60000 commands with planned-tracking: identical"),
         "{replay}"
     );
-    // Another controller over the same samples diverges, and says where.
+    // Another controller over the same samples is a what-if: it differs, says where,
+    // and exits 0.
     let lqr = tmp("replay-lqr.toml");
     std::fs::write(&lqr, "[control]\ncontroller = \"lqr\"\n").unwrap();
-    let out = cranectl(&[
+    let what_if = ok(&cranectl(&[
         "replay",
         file.to_str().unwrap(),
         "--config",
         lqr.to_str().unwrap(),
-    ]);
-    assert_eq!(out.status.code(), Some(1));
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("first at tick"), "{err}");
+    ]));
+    assert!(what_if.contains("first differs at tick"), "{what_if}");
 
     let csv = dir.join("csv");
     ok(&cranectl(&[
@@ -116,7 +115,7 @@ fn a_lockstep_minute_is_logged_whole_and_replays_bit_for_bit() {
     ]));
     let sensor = std::fs::read_to_string(csv.join("sensor.csv")).unwrap();
     assert_eq!(sensor.lines().count(), 60_002, "header and every record");
-    assert!(sensor.starts_with("seq,stamp_ns,deadline_ns,x_m,"));
+    assert!(sensor.starts_with("seq,lifetime,t_s,stamp_ns,deadline_ns,x_measured_m,"));
     let _ = std::fs::remove_dir_all(dir);
     let _ = std::fs::remove_file(lqr);
 }

@@ -3,9 +3,8 @@
 //! configuration.
 
 use crane_config::{Config, ConfigError};
-use crane_control::Setpoint;
 use crane_metrics::Metrics;
-use crane_simulator::{SimulatedCrane, TickRecord, run_closed_loop};
+use crane_simulator::TickRecord;
 
 /// One move of the configured controller on the configured simulated crane, from the
 /// configured initial state to `control.target_m`, for `ticks` control periods, calling
@@ -17,18 +16,5 @@ pub fn simulate(
     ticks: u64,
     observe: impl FnMut(&TickRecord),
 ) -> Result<Metrics, ConfigError> {
-    let mut controller = config.control.build(&config.source_name)?;
-    let mut crane =
-        SimulatedCrane::new(config.plant_model(), config.plant.initial, &config.sensors);
-    let setpoint = Setpoint {
-        target_m: config.control.target_m,
-    };
-    Ok(run_closed_loop(
-        &mut crane,
-        &mut controller,
-        setpoint,
-        ticks,
-        config.metrics.spec,
-        observe,
-    ))
+    crane_runs::simulate::simulate_moves(config, config.plant.initial, &[], ticks, observe)
 }

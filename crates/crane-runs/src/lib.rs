@@ -4,7 +4,9 @@
 //!   [`optimal`], as a table or JSON), [`score`] (a move scored from its samples as they
 //!   come, live or from a file), [`trajectory`] (the per-tick CSV of `sim` and `run`);
 //! - reading a run file back ([`load()`]) and what a control engineer does with it:
-//!   [`report`], [`export`] as CSV, [`replay`] through a controller;
+//!   [`report`], [`export`] as CSV (its codes named by [`codes`], its columns those of
+//!   [`columns`], shared with the trajectory), [`replay`] through a controller or
+//!   another (a what-if);
 //! - [`words`]: the supervisor's reason codes in an operator's words and units.
 //!
 //! Results come back as data with a text form ([`std::fmt::Display`] or a function
@@ -12,6 +14,8 @@
 //! a warning on stderr when a move's time-optimal reference cannot be computed
 //! ([`optimal::score`]): the move is still scored, without that figure.
 
+pub mod codes;
+pub mod columns;
 mod error;
 pub mod export;
 pub mod load;
@@ -19,6 +23,7 @@ pub mod optimal;
 pub mod replay;
 pub mod report;
 pub mod score;
+pub mod simulate;
 pub mod summary;
 pub mod trajectory;
 pub mod words;

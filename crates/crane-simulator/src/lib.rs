@@ -143,15 +143,40 @@ pub fn run_closed_loop(
     setpoint: Setpoint,
     ticks: u64,
     spec: MetricsSpec,
+    observe: impl FnMut(&TickRecord),
+) -> Metrics {
+    run_closed_loop_with(
+        crane,
+        controller,
+        |_| setpoint,
+        setpoint.target_m,
+        ticks,
+        spec,
+        observe,
+    )
+}
+
+/// [`run_closed_loop`] with the set-point of each tick given by `setpoint_at(tick)` (a
+/// run with several moves, replayed from its record), the metrics scored against
+/// `score_target_m`.
+///
+/// Allocation-free apart from what `setpoint_at` and `observe` do.
+pub fn run_closed_loop_with(
+    crane: &mut SimulatedCrane,
+    controller: &mut Limited<AnyController>,
+    mut setpoint_at: impl FnMut(u64) -> Setpoint,
+    score_target_m: f64,
+    ticks: u64,
+    spec: MetricsSpec,
     mut observe: impl FnMut(&TickRecord),
 ) -> Metrics {
     let period = crane.plant().period_s();
-    let mut metrics = MetricsAccumulator::new(spec, setpoint.target_m, period);
+    let mut metrics = MetricsAccumulator::new(spec, score_target_m, period);
     for _ in 0..ticks {
         let t_s = crane.time_s();
         let truth = crane.state();
         let measurement = crane.sample();
-        let command = controller.step(&measurement.estimate, &setpoint);
+        let command = controller.step(&measurement.estimate, &setpoint_at(crane.tick()));
         // What the actuator applies is the limited force: the model-based laws predict
         // with it, as they do with the I/O process's `applied_force_n` on the rig.
         controller.observe_applied(command.force_n);

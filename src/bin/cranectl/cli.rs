@@ -76,7 +76,12 @@ pub enum Command {
     ///
     /// Example: cranectl estop
     Estop(RigSelect),
-    /// Turn a run file into one CSV per channel (header row, SI units in the names).
+    /// Turn a run file into tables for analysis: one CSV per channel and ticks.csv (one
+    /// row per tick: sensor, command and verdict, aligned by seq), with t_s from the
+    /// start of the run, units in the column names, codes and flags as names and empty
+    /// cells for none; run.json (run id, host, revision, controller, start, records and
+    /// gaps per channel, end note) and config.toml (the effective configuration).
+    /// Columns: docs/run-file.md, "Export files".
     ///
     /// Example: cranectl export runs/20261215T001600Z-ab12cd34.cranerun --csv out/
     Export(ExportArgs),
@@ -86,9 +91,13 @@ pub enum Command {
     /// Example: cranectl report runs/20261215T001600Z-ab12cd34.cranerun --plot figs/
     Report(ReportArgs),
     /// Feed a run file's sensor samples through its controller configuration in-process
-    /// and compare the forces with the recorded ones (exit code 1 on a divergence).
+    /// and compare the forces with the recorded ones, bit for bit (exit code 1 on a
+    /// divergence). With --config, a what-if: the samples through the changed controller
+    /// or gains, the force difference (RMS, max and where, first tick that differs),
+    /// the force figures of both, and both simulated in closed loop on the run's plant
+    /// and targets for the full metrics (exit code 0).
     ///
-    /// Example: cranectl replay runs/20261215T001600Z-ab12cd34.cranerun
+    /// Example: cranectl replay runs/20261215T001600Z-ab12cd34.cranerun --config other-gains.toml
     Replay(ReplayArgs),
     /// The GTS-400 board (docs/rig.md).
     Gts {
@@ -208,7 +217,8 @@ pub struct SimArgs {
     /// default: control.friction_feedforward in the config).
     #[arg(long, value_enum, value_name = "on|off")]
     pub friction_ff: Option<OnOff>,
-    /// Write the trajectory, one row per tick, to this CSV file.
+    /// Write the trajectory, one row per tick, to this CSV file (`-`: standard output,
+    /// the metrics then on standard error). Its columns are those of `cranectl export`.
     #[arg(long, value_name = "FILE")]
     pub csv: Option<PathBuf>,
     /// Print the metrics as one JSON object instead of a table.
@@ -412,7 +422,8 @@ pub struct ExportArgs {
     /// The run file.
     #[arg(value_name = "RUN")]
     pub run: PathBuf,
-    /// Directory for the CSV files (created if missing).
+    /// Directory for the CSV files (created if missing); `-`: only the merged per-tick
+    /// table, on standard output.
     #[arg(long, value_name = "DIR")]
     pub csv: PathBuf,
 }
@@ -435,7 +446,8 @@ pub struct ReplayArgs {
     /// The run file.
     #[arg(value_name = "RUN")]
     pub run: PathBuf,
-    /// A configuration layer laid over the recorded one (e.g. other gains).
+    /// A configuration layer laid over the recorded one (other gains or another
+    /// controller): a what-if instead of the bit-for-bit check.
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
     /// Print the outcome as JSON.

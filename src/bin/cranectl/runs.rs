@@ -14,10 +14,20 @@ fn load(path: &Path) -> Result<Run, Failure> {
     Ok(run)
 }
 
-/// `cranectl export RUN --csv DIR`.
+/// `cranectl export RUN --csv DIR`; `--csv -`: the merged per-tick table on stdout.
 pub fn export(run: &Path, dir: &Path) -> Result<(), Failure> {
-    for (path, rows) in export::export(&load(run)?, dir)? {
-        println!("{} ({rows} rows)", path.display());
+    let run = load(run)?;
+    if crane_runs::trajectory::is_stdout(dir) {
+        let stdout = std::io::stdout().lock();
+        export::write_ticks(&run, std::io::BufWriter::new(stdout))
+            .map_err(|e| crane_runs::RunsError::write(dir, e))?;
+        return Ok(());
+    }
+    for (path, rows) in export::export(&run, dir)? {
+        match rows {
+            Some(rows) => println!("{} ({rows} rows)", path.display()),
+            None => println!("{}", path.display()),
+        }
     }
     Ok(())
 }
@@ -41,7 +51,7 @@ pub fn report(run: &Path, plot: Option<&Path>, json: bool) -> Result<(), Failure
 }
 
 /// `cranectl replay RUN [--config LAYER] [--json]`: exit code 1 if the replay differs
-/// from the record.
+/// from the record; with `--config` a what-if, which is expected to differ (exit 0).
 pub fn replay(run: &Path, overrides: Option<&Path>, json: bool) -> Result<(), Failure> {
     let replayed = replay::replay(&load(run)?, overrides)?;
     for w in &replayed.warnings {
@@ -54,7 +64,7 @@ pub fn replay(run: &Path, overrides: Option<&Path>, json: bool) -> Result<(), Fa
         Some(d) => Err(Failure::Runtime(d)),
         None => {
             if !json {
-                println!("{replayed}");
+                println!("{}", replayed.to_string().trim_end());
             }
             Ok(())
         }

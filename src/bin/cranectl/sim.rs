@@ -17,6 +17,7 @@ pub fn run(config: &Config, args: &SimArgs) -> Result<(), Failure> {
     let ticks = config.ticks(args.run.duration);
 
     let mut trajectory = Trajectory::create(args.csv.as_deref())?;
+    let to_stdout = trajectory.to_stdout();
     let metrics = moves::simulate(&config, ticks, |rec| trajectory.write(rec))?;
     let written = trajectory.finish()?;
 
@@ -27,13 +28,20 @@ pub fn run(config: &Config, args: &SimArgs) -> Result<(), Failure> {
         metrics,
         Scored::TrueState,
     );
-    if args.json {
-        println!("{}", report::json(&summary));
+    let text = if args.json {
+        format!("{}\n", report::json(&summary))
     } else {
-        print!("{}", report::table(&summary, &config));
-        if let Some((path, rows)) = written {
-            println!("trajectory: {} ({rows} rows)", path.display());
+        let mut t = report::table(&summary, &config);
+        if let Some((path, rows)) = written.as_ref().filter(|_| !to_stdout) {
+            t.push_str(&format!("trajectory: {} ({rows} rows)\n", path.display()));
         }
+        t
+    };
+    // With `--csv -` the trajectory is standard output; the metrics go beside it.
+    if to_stdout {
+        eprint!("{text}");
+    } else {
+        print!("{text}");
     }
     Ok(())
 }
