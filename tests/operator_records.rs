@@ -53,6 +53,7 @@ fn moves_an_estop_and_resets_reach_the_record_and_each_move_is_scored_on_its_own
         .stderr(Stdio::piped())
         .spawn()
         .expect("cranectl run starts");
+    let run_pid = run.id().to_string();
     // Not killed if the test fails: the run ends by itself after its duration.
 
     // The first move (cranectl run's own set-point) under way and done.
@@ -131,36 +132,48 @@ fn moves_an_estop_and_resets_reach_the_record_and_each_move_is_scored_on_its_own
         export.to_str().unwrap(),
     ]));
     let actions = csv_rows(&export.join("action.csv"));
-    let seen: Vec<(String, String, String)> = actions
+    let seen: Vec<(&str, &str, &str, bool)> = actions
         .iter()
         .map(|a| {
             (
-                a["kind"].clone(),
-                a["answered_by"].clone(),
-                a["outcome"].clone(),
+                a["kind"].as_str(),
+                a["answered_by"].as_str(),
+                a["outcome"].as_str(),
+                a["sender_pid"] == run_pid,
             )
         })
         .collect();
-    let count = |kind: &str, by: &str| {
+    // cranectl run's own: its set-point and the reset that armed the crane; then the
+    // test's: two moves, the e-stop and two resets, each from its own cranectl.
+    let by_run = [("move", "crane-controller"), ("reset", "crane-supervisor")];
+    let by_operator = [
+        ("move", "crane-controller"),
+        ("estop", "crane-supervisor"),
+        ("reset", "crane-supervisor"),
+        ("reset", "crane-supervisor"),
+        ("move", "crane-controller"),
+    ];
+    let of = |run: bool| -> Vec<(&str, &str)> {
         seen.iter()
-            .filter(|(k, b, o)| k == kind && b == by && o == "accepted")
-            .count()
+            .filter(|(_, _, o, r)| *o == "accepted" && *r == run)
+            .map(|(k, b, _, _)| (*k, *b))
+            .collect()
     };
-    assert_eq!(count("move", "crane-controller"), 3, "{seen:?}");
-    assert_eq!(count("estop", "crane-supervisor"), 1, "{seen:?}");
-    assert_eq!(count("reset", "crane-supervisor"), 2, "{seen:?}");
+    assert_eq!(of(true), by_run, "{seen:?}");
+    assert_eq!(of(false), by_operator, "{seen:?}");
     let move_targets: Vec<&str> = actions
         .iter()
         .filter(|a| a["kind"] == "move")
         .map(|a| a["target_m"].as_str())
         .collect();
     assert_eq!(move_targets, ["0.4", "0.2", "0.3"]);
-    let me = std::process::id().to_string();
-    assert!(
-        actions
-            .iter()
-            .all(|a| a["sender_pid"] != "0" && a["sender_pid"] != me),
+    let pids: std::collections::HashSet<&str> =
+        actions.iter().map(|a| a["sender_pid"].as_str()).collect();
+    assert_eq!(
+        pids.len(),
+        6,
         "each action names the cranectl that sent it: {actions:?}"
     );
+    assert!(!pids.contains(""));
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -4,7 +4,10 @@
 //! empty string: an empty cell.
 
 use crane_envelope::Check;
-use crane_ipc::{ProcessKind, Reason, RequestKind, SupervisorState, command_flags, sensor_flags};
+use crane_ipc::{
+    ActionKind, Outcome, ProcessKind, Reason, RequestKind, SupervisorState, command_flags,
+    sensor_flags,
+};
 use std::borrow::Cow;
 
 /// The name of a code this build does not know: `unknown-<code>`, never a guess.
@@ -65,16 +68,17 @@ fn check_name(check: Check) -> &'static str {
 
 /// An operator request's kind: `start`, `stop`, `estop`, `reset`, `report`, `recover`.
 pub fn request_kind(code: u32) -> Cow<'static, str> {
-    let name = match RequestKind::try_from(code) {
-        Err(_) => return unknown(code),
-        Ok(RequestKind::Start) => "start",
-        Ok(RequestKind::Stop) => "stop",
-        Ok(RequestKind::Estop) => "estop",
-        Ok(RequestKind::Reset) => "reset",
-        Ok(RequestKind::Report) => "report",
-        Ok(RequestKind::Recover) => "recover",
-    };
-    Cow::Borrowed(name)
+    RequestKind::try_from(code).map_or_else(|_| unknown(code), |k| Cow::Borrowed(k.name()))
+}
+
+/// An operator action's kind: `move`, `estop`, `reset`, `recover`, `stop`.
+pub fn action_kind(code: u32) -> Cow<'static, str> {
+    ActionKind::try_from(code).map_or_else(|_| unknown(code), |k| Cow::Borrowed(k.name()))
+}
+
+/// What came of an operator action: `accepted` or `refused`.
+pub fn outcome(code: u32) -> Cow<'static, str> {
+    Outcome::try_from(code).map_or_else(|_| unknown(code), |o| Cow::Borrowed(o.name()))
 }
 
 /// A process kind: its binary's name (`crane-sim`, `crane-controller`, ...).

@@ -18,8 +18,8 @@ use crate::load::{Run, lifetimes};
 use crane_config::ControllerKind;
 use crane_ipc::channels;
 use crane_ipc::{
-    CommandSample, NO_COMMAND, NO_TICK, RequestSample, SensorSample, SetpointSample, StatusSample,
-    SupervisorSample, command_flags, sensor_flags,
+    ActionKind, ActionSample, CommandSample, NO_COMMAND, NO_STATE, NO_TICK, Outcome, RequestSample,
+    SensorSample, SetpointSample, StatusSample, SupervisorSample, command_flags, sensor_flags,
 };
 use crane_runfile::{Gap, GapRecord};
 use serde::Serialize;
@@ -151,7 +151,10 @@ pub fn sensor_row(cx: &Context, s: &SensorSample) -> Row {
         (col::X_MEASURED_M, s.x_m.to_string()),
         (col::V_ESTIMATED_M_PER_S, s.v_m_per_s.to_string()),
         (col::THETA_MEASURED_RAD, s.theta_rad.to_string()),
-        (col::OMEGA_ESTIMATED_RAD_PER_S, s.omega_rad_per_s.to_string()),
+        (
+            col::OMEGA_ESTIMATED_RAD_PER_S,
+            s.omega_rad_per_s.to_string(),
+        ),
         ("position_counts", s.position_counts.to_string()),
         ("angle_counts", s.angle_counts.to_string()),
         ("applied_force_n", s.applied_force_n.to_string()),
@@ -188,7 +191,12 @@ pub fn command_row(cx: &Context, c: &CommandSample) -> Row {
         (col::FEEDFORWARD_N, c.feedforward_n.to_string()),
         (col::SLIDING_SURFACE, c.sliding_surface.to_string()),
     ];
-    row.extend(d.errors.iter().zip(c.errors).map(|(n, v)| (*n, v.to_string())));
+    row.extend(
+        d.errors
+            .iter()
+            .zip(c.errors)
+            .map(|(n, v)| (*n, v.to_string())),
+    );
     row.extend(
         d.estimates
             .iter()
@@ -241,7 +249,17 @@ pub fn setpoint_row(cx: &Context, s: &SetpointSample) -> Row {
         (col::T_S, cx.t_s(s.stamp_ns)),
         ("stamp_ns", s.stamp_ns.to_string()),
         ("target_m", s.target_m.to_string()),
+        ("sender_pid", pid_or_empty(s.sender_pid)),
     ]
+}
+
+/// A sender's pid: empty when not known (0: a record of version 1).
+fn pid_or_empty(pid: u32) -> String {
+    if pid == 0 {
+        String::new()
+    } else {
+        pid.to_string()
+    }
 }
 
 /// `request.csv`: the operator requests.
@@ -254,6 +272,51 @@ pub fn request_row(cx: &Context, q: &RequestSample) -> Row {
         (
             "target_process",
             codes::target_process(q.target_process).into_owned(),
+        ),
+        ("sender_pid", pid_or_empty(q.sender_pid)),
+    ]
+}
+
+/// `action.csv`: what the controller and the supervisor did with each set-point and
+/// request, for whom; the refused ones with why.
+pub fn action_row(cx: &Context, a: &ActionSample) -> Row {
+    let refused = a.outcome == Outcome::Refused.code();
+    let number = |v: f64| {
+        if refused {
+            v.to_string()
+        } else {
+            String::new()
+        }
+    };
+    vec![
+        (col::SEQ, a.seq.to_string()),
+        (col::T_S, cx.t_s(a.stamp_ns)),
+        ("stamp_ns", a.stamp_ns.to_string()),
+        ("kind", codes::action_kind(a.kind).into_owned()),
+        ("answered_by", codes::process(a.by).into_owned()),
+        ("sender_pid", pid_or_empty(a.sender_pid)),
+        ("request_seq", a.request_seq.to_string()),
+        ("request_t_s", cx.t_s(a.request_stamp_ns)),
+        ("tick", seq_or_empty(a.tick, NO_TICK)),
+        (
+            "target_m",
+            if a.kind == ActionKind::Move.code() {
+                a.target_m.to_string()
+            } else {
+                String::new()
+            },
+        ),
+        ("outcome", codes::outcome(a.outcome).into_owned()),
+        ("reason", codes::reason(a.reason).into_owned()),
+        ("value", number(a.value)),
+        ("limit", number(a.limit)),
+        (
+            "supervisor_state",
+            if a.state == NO_STATE {
+                String::new()
+            } else {
+                codes::state(a.state).into_owned()
+            },
         ),
     ]
 }
@@ -345,7 +408,10 @@ fn part(
     row.into_iter()
         .filter(move |(n, _)| !skip.contains(n))
         .map(move |(n, v)| {
-            let name = rename.iter().find(|(from, _)| *from == n).map_or(n, |r| r.1);
+            let name = rename
+                .iter()
+                .find(|(from, _)| *from == n)
+                .map_or(n, |r| r.1);
             (name, if present { v } else { String::new() })
         })
 }
@@ -537,8 +603,10 @@ pub struct ChannelMeta {
 }
 
 fn utc(unix_ns: u64) -> String {
-    humantime::format_rfc3339_millis(std::time::UNIX_EPOCH + std::time::Duration::from_nanos(unix_ns))
-        .to_string()
+    humantime::format_rfc3339_millis(
+        std::time::UNIX_EPOCH + std::time::Duration::from_nanos(unix_ns),
+    )
+    .to_string()
 }
 
 /// The metadata of `r`, listing `files`.
@@ -569,9 +637,8 @@ pub fn metadata(r: &Run, files: Vec<String>) -> Metadata {
                     name: c.name.clone(),
                     type_name: c.type_name.clone(),
                     records: r.file.channel(c.id).count(),
-                    records_written: footer.and_then(|f| {
-                        f.records.iter().find(|(id, _)| *id == c.id).map(|p| p.1)
-                    }),
+                    records_written: footer
+                        .and_then(|f| f.records.iter().find(|(id, _)| *id == c.id).map(|p| p.1)),
                     gap_records: gaps.clone().count(),
                     lost: gaps.map(|g| g.record.lost()).fold(0, u64::saturating_add),
                 }
@@ -594,15 +661,29 @@ pub fn export(r: &Run, dir: &Path) -> Result<Vec<(PathBuf, Option<usize>)>, Runs
     let mut written = vec![
         table(dir, channels::SENSOR.name, &cx, &r.sensors, sensor_row)?,
         table(dir, channels::COMMAND.name, &cx, &r.commands, command_row)?,
-        table(dir, channels::SUPERVISOR.name, &cx, &r.verdicts, verdict_row)?,
-        table(dir, channels::SETPOINT.name, &cx, &r.setpoints, setpoint_row)?,
+        table(
+            dir,
+            channels::SUPERVISOR.name,
+            &cx,
+            &r.verdicts,
+            verdict_row,
+        )?,
+        table(
+            dir,
+            channels::SETPOINT.name,
+            &cx,
+            &r.setpoints,
+            setpoint_row,
+        )?,
         table(dir, channels::REQUEST.name, &cx, &r.requests, request_row)?,
         table(dir, channels::STATUS.name, &cx, &r.statuses, status_row)?,
+        table(dir, channels::ACTION.name, &cx, &r.actions, action_row)?,
         table_of(dir, "gaps", &cx, &r.file.gaps, gap_row, &NO_GAP)?,
     ];
     let ticks = dir.join(format!("{TICKS}.csv"));
     let file = std::fs::File::create(&ticks).map_err(|e| RunsError::write(&ticks, e))?;
-    let n = write_ticks(r, std::io::BufWriter::new(file)).map_err(|e| RunsError::write(&ticks, e))?;
+    let n =
+        write_ticks(r, std::io::BufWriter::new(file)).map_err(|e| RunsError::write(&ticks, e))?;
     written.push((ticks, n));
 
     let config = dir.join("config.toml");
