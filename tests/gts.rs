@@ -25,17 +25,18 @@ fn board_config(name: &str, library: &str, extra: &str) -> PathBuf {
 }
 
 /// A whole move with `crane-gts400` in place of `crane-sim`, through `cranectl run`
-/// (controller, supervisor and logger unchanged; the swap is `runtime.io_process`).
+/// (controller, supervisor and logger unchanged; the swap is `runtime.io_process`), with
+/// docs/rig.md's own layer config/rig-fake.toml, whose bare `libgts_fake.so` is found
+/// beside the binaries.
 #[test]
 fn a_move_through_the_board_driver_reaches_the_target() {
     let _one = one_rig_at_a_time();
-    let lib = fake_library();
-    let config = board_config("move", lib.to_str().unwrap(), "");
+    let config = beside_the_binaries_config();
     let dir = tmp("gts-move-runs");
     let run: Value = serde_json::from_str(&ok(&cranectl(&[
         "run",
         "--config",
-        config.to_str().unwrap(),
+        &config,
         "--arm",
         "--controller",
         "planned-tracking",
@@ -66,15 +67,26 @@ fn a_move_through_the_board_driver_reaches_the_target() {
     let out = cranectl(&[
         "run",
         "--config",
-        config.to_str().unwrap(),
+        &config,
         "--mode",
         "lockstep",
         "--prefix",
         &prefix("gts-lockstep"),
     ]);
     assert_eq!(out.status.code(), Some(2));
-    let _ = std::fs::remove_file(config);
     let _ = std::fs::remove_dir_all(dir);
+}
+
+/// config/rig-fake.toml, after checking that the library its bare name means is where
+/// `cargo build` puts it: beside the binaries.
+fn beside_the_binaries_config() -> String {
+    let beside = std::path::Path::new(CRANECTL).with_file_name("libgts_fake.so");
+    assert!(
+        beside.is_file(),
+        "no {}: `cargo build` (or `cargo test --workspace`) builds it there",
+        beside.display()
+    );
+    concat!(env!("CARGO_MANIFEST_DIR"), "/config/rig-fake.toml").to_string()
 }
 
 /// A library that is not the vendor's, and a missing one, are refused by name.
@@ -313,27 +325,81 @@ fn a_board_error_and_sigterm_leave_the_dac_at_zero_and_the_axis_off() {
     }
 }
 
-/// `cranectl gts probe` over the fake board: status, encoders and inputs, and the servo
-/// never enabled.
+/// `cranectl gts probe` over the fake board: status, encoders and inputs, the configured
+/// encoders in SI units (the resolutions of `[sensors]` and the signs of `[gts400]`, not
+/// the fake's own), and the servo never enabled. The library is the bare name of
+/// config/rig-fake.toml, found beside cranectl.
 #[test]
-fn the_probe_reads_everything_and_never_enables_the_servo() {
-    let lib = fake_library();
+fn the_probe_reads_everything_in_counts_and_si_units_and_never_enables_the_servo() {
+    beside_the_binaries_config();
+    // The payload swings from the first call: the angle encoder counts.
     let fake = Fake::new("probe", None);
-    let config = board_config("probe", lib.to_str().unwrap(), "");
+    fake.set("kick_omega_rad_per_s = 0.8\n");
+    let config = board_config(
+        "probe",
+        "libgts_fake.so",
+        "angle_sign = -1\n[sensors]\nposition_counts_per_m = 50000.0\nangle_counts_per_rad = 1000.0\n",
+    );
     let env = fake.env();
     let out = Command::new(CRANECTL)
         .args(["gts", "probe", "--config", config.to_str().unwrap()])
-        .args(["--count", "3", "--interval-ms", "20"])
+        .args(["--count", "5", "--interval-ms", "50"])
         .envs(env.iter().map(|(k, v)| (*k, v.as_str())))
         .output()
         .unwrap();
     let text = ok(&out);
-    assert_eq!(text.matches("clock ").count(), 3, "{text}");
+    assert_eq!(text.matches("clock ").count(), 5, "{text}");
     assert!(text.contains("enc1 ") && text.contains("enc8 "), "{text}");
     assert!(text.contains("axis 1 status"), "{text}");
     assert!(text.contains("limit+ "), "{text}");
+    assert!(
+        text.contains("x = position_sign (+1) x count / 50000 counts/m, theta = angle_sign (-1) x count / 1000 counts/rad"),
+        "{text}"
+    );
+    // Every reading: the counts and their SI values, which agree.
+    let number = |word: &str| word.trim_start_matches('(').parse::<f64>().unwrap();
+    let mut swinging = 0;
+    let xs: Vec<&str> = text.lines().filter(|l| l.trim_start().starts_with("x ")).collect();
+    let thetas: Vec<&str> = text
+        .lines()
+        .filter(|l| l.trim_start().starts_with("theta "))
+        .collect();
+    assert_eq!((xs.len(), thetas.len()), (5, 5), "{text}");
+    for (x, theta) in xs.iter().zip(&thetas) {
+        // "x     enc1   <n> counts = <m> m, v <m/s> m/s"
+        let w: Vec<&str> = x.split_whitespace().collect();
+        assert_eq!((w[1], w[3], w[6]), ("enc1", "counts", "m,"), "{x}");
+        assert!((number(w[5]) - number(w[2]) / 50000.0).abs() < 1e-5, "{x}");
+        // "theta enc2 <n> counts = <rad> rad (<deg> deg), omega ..."
+        let w: Vec<&str> = theta.split_whitespace().collect();
+        assert_eq!((w[1], w[3], w[6], w[8]), ("enc2", "counts", "rad", "deg),"), "{theta}");
+        let (counts, rad, deg) = (number(w[2]), number(w[5]), number(w[7]));
+        assert!((rad + counts / 1000.0).abs() < 1e-4, "{theta}");
+        assert!((deg - rad.to_degrees()).abs() < 0.01, "{theta}");
+        swinging += usize::from(counts != 0.0);
+    }
+    assert!(swinging > 0, "the kicked payload never swung: {text}");
     let log = fake.log_lines();
     assert!(!log.iter().any(|l| l.starts_with("GT_AxisOn")), "{log:?}");
     assert_eq!(log.last().map(String::as_str), Some("GT_Close"), "{log:?}");
+    let _ = std::fs::remove_file(config);
+}
+
+/// A bare library name found nowhere names each place looked at.
+#[test]
+fn a_bare_library_name_found_nowhere_names_the_places_looked_at() {
+    let config = board_config("nowhere", "libcrane_no_board.so", "");
+    let out = Command::new(CRANECTL)
+        .args(["gts", "probe", "--config", config.to_str().unwrap(), "--count", "1"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    let beside = std::path::Path::new(CRANECTL).with_file_name("libcrane_no_board.so");
+    assert!(
+        err.contains(&format!("{} (no such file)", beside.display())),
+        "{err}"
+    );
+    assert!(err.contains("dynamic loader's search path"), "{err}");
     let _ = std::fs::remove_file(config);
 }

@@ -9,8 +9,10 @@
 //! `long` (8 bytes on 64-bit Linux), so the binding uses `c_long`/`c_ulong`, never `i32`.
 //!
 //! Debian's unrelated GNU Triangulated Surface library is also called `libgts.so`:
-//! [`Gts::load`] takes an explicit path and checks that `GT_Open` and every other symbol
-//! exist, so loading the wrong one is a clear error, not a crash.
+//! [`Gts::load`] checks that `GT_Open` and every other symbol exist, so loading the
+//! wrong one is a clear error, not a crash. It takes a path, or a bare file name looked
+//! up beside the running executable first, then by the dynamic loader ([`locate`]); a
+//! library found nowhere is named with every place looked at.
 //!
 //! The functions the driver uses are listed once, in [`symbols`], with their C
 //! declarations and Rust signatures.
@@ -27,6 +29,7 @@ use std::ffi::CString;
 use std::os::raw::{c_long, c_short, c_ulong};
 use std::path::{Path, PathBuf};
 
+pub mod locate;
 pub mod symbols;
 pub use symbols::{Functions, Symbol};
 
@@ -91,12 +94,30 @@ pub fn meaning(code: i16) -> &'static str {
 #[derive(Debug, thiserror::Error)]
 pub enum GtsError {
     /// The library could not be loaded at all.
-    #[error("{path}: cannot load the GTS-400 vendor library: {reason}")]
+    #[error(
+        "{}{}: cannot load the GTS-400 vendor library: {reason}",
+        path.display(),
+        relative_to.as_ref().map(|d| format!(" (in {})", d.display())).unwrap_or_default()
+    )]
     Load {
         /// The configured path.
         path: PathBuf,
+        /// The working directory a relative `path` was taken from.
+        relative_to: Option<PathBuf>,
         /// The loader's words.
         reason: String,
+    },
+    /// A bare library name found nowhere ([`locate::places`]).
+    #[error(
+        "{name}: the GTS-400 vendor library is not there; looked for {}; set gts400.library \
+         to its path, or put it beside the binaries",
+        looked.join(", then ")
+    )]
+    NotFound {
+        /// The configured name.
+        name: PathBuf,
+        /// Each place looked at, with what the loader said there.
+        looked: Vec<String>,
     },
     /// The library lacks a function the driver needs: not the vendor's library, or a
     /// version without it.
@@ -187,30 +208,57 @@ fn count(call: Symbol, n: usize) -> Result<c_short, GtsError> {
 }
 
 impl Gts {
-    /// Load the vendor library at `path` and resolve every function in [`Symbol::ALL`].
-    pub fn load(path: &Path) -> Result<Gts, GtsError> {
-        // SAFETY: loading runs the library's initialisers; the path is the one the
-        // operator configured for the vendor library, which is what this crate is for.
-        let library = unsafe { libloading::Library::new(path) }.map_err(|e| GtsError::Load {
-            path: path.to_path_buf(),
-            reason: e.to_string(),
-        })?;
-        // SAFETY: the library at the configured path is the vendor's, whose header
-        // gives each function the type `Functions` has for it; the pointers are used
-        // only while `library` is alive (it is kept in the same `Gts`).
-        let fns =
-            unsafe { Functions::resolve(&library) }.map_err(|symbol| GtsError::MissingSymbol {
-                path: path.to_path_buf(),
-                symbol: symbol.name(),
-            })?;
-        Ok(Gts {
-            path: path.to_path_buf(),
-            fns,
-            _library: library,
+    /// Load the vendor library `configured` (a path, or a bare name looked up beside the
+    /// running executable, then by the dynamic loader: [`locate`]) and resolve every
+    /// function in [`Symbol::ALL`].
+    pub fn load(configured: &Path) -> Result<Gts, GtsError> {
+        let places = locate::places(configured, locate::exe_dir().as_deref());
+        let mut looked = Vec::new();
+        for place in &places {
+            match place {
+                locate::Place::File(path) if places.len() == 1 || path.exists() => {
+                    let library = open(path).map_err(|reason| GtsError::Load {
+                        path: path.clone(),
+                        relative_to: path
+                            .is_relative()
+                            .then(|| std::env::current_dir().ok())
+                            .flatten(),
+                        reason,
+                    })?;
+                    return Gts::resolve(library, path.clone());
+                }
+                locate::Place::File(path) => looked.push(format!("{place} (no such file)")),
+                locate::Place::Loader(name) => match open(name) {
+                    Ok(library) => return Gts::resolve(library, name.clone()),
+                    Err(reason) => looked.push(format!("{place} ({reason})")),
+                },
+            }
+        }
+        Err(GtsError::NotFound {
+            name: configured.to_path_buf(),
+            looked,
         })
     }
 
-    /// The library's path.
+    /// Every function of `library` (loaded from `path`) resolved.
+    fn resolve(library: libloading::Library, path: PathBuf) -> Result<Gts, GtsError> {
+        // SAFETY: the library at the configured path is the vendor's, whose header
+        // gives each function the type `Functions` has for it; the pointers are used
+        // only while `library` is alive (it is kept in the same `Gts`).
+        match unsafe { Functions::resolve(&library) } {
+            Ok(fns) => Ok(Gts {
+                path,
+                fns,
+                _library: library,
+            }),
+            Err(symbol) => Err(GtsError::MissingSymbol {
+                path,
+                symbol: symbol.name(),
+            }),
+        }
+    }
+
+    /// The library's path (as found; a bare name if the dynamic loader found it).
     pub fn path(&self) -> &Path {
         &self.path
     }
@@ -371,6 +419,14 @@ impl Gts {
     }
 }
 
+/// Load the library at `path` (a bare name: the dynamic loader's search), the loader's
+/// words if it cannot.
+fn open(path: &Path) -> Result<libloading::Library, String> {
+    // SAFETY: loading runs the library's initialisers; the path is the one the operator
+    // configured for the vendor library, which is what this crate is for.
+    unsafe { libloading::Library::new(path) }.map_err(|e| e.to_string())
+}
+
 /// The DAC value for `volts`, clamped to the DAC's range (NaN gives 0).
 pub fn dac_value(volts: f64) -> i16 {
     if !volts.is_finite() {
@@ -425,5 +481,31 @@ mod tests {
         let text = e.to_string();
         assert!(text.contains("/nonexistent/libgts.so"), "{text}");
         assert!(text.contains("cannot load"), "{text}");
+        // A relative path names the directory it is relative to.
+        let e = Gts::load(Path::new("nowhere/libgts.so")).unwrap_err();
+        let cwd = std::env::current_dir().unwrap();
+        let text = e.to_string();
+        assert!(
+            text.contains(&format!("nowhere/libgts.so (in {})", cwd.display())),
+            "{text}"
+        );
+    }
+
+    #[test]
+    fn a_bare_name_found_nowhere_names_every_place_looked_at() {
+        let e = Gts::load(Path::new("libcrane_no_such_board.so")).unwrap_err();
+        let beside = locate::exe_dir().unwrap().join("libcrane_no_such_board.so");
+        let text = e.to_string();
+        assert!(matches!(e, GtsError::NotFound { .. }), "{e:?}");
+        assert!(
+            text.starts_with("libcrane_no_such_board.so: the GTS-400 vendor library is not there"),
+            "{text}"
+        );
+        assert!(
+            text.contains(&format!("{} (no such file)", beside.display())),
+            "{text}"
+        );
+        assert!(text.contains(locate::LOADER_SEARCH), "{text}");
+        assert!(text.contains("put it beside the binaries"), "{text}");
     }
 }

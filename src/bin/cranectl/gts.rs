@@ -1,6 +1,7 @@
 //! `cranectl gts probe`: the first thing to run on a new rig (docs/rig.md). Opens the
 //! board, prints its status, every encoder's count and velocity and the inputs, live,
-//! without ever enabling the servo.
+//! without ever enabling the servo; the configured position and angle encoders also in
+//! SI units, as crane-gts400 reads them.
 
 use crate::Failure;
 use crate::cli::ProbeArgs;
@@ -40,7 +41,7 @@ pub fn probe(args: &ProbeArgs) -> Result<(), Failure> {
     let g = &config.gts400;
     let gts = Gts::load(&g.library).map_err(board)?;
     gts.open(g.channel, g.param).map_err(board)?;
-    let result = probe_open(&gts, args, g);
+    let result = probe_open(&gts, args, &config);
     // Whatever happened, the board is left as found: servo off, DAC untouched, closed.
     let closed = gts.close().map_err(board);
     result.and(closed)
@@ -68,7 +69,43 @@ fn opened_devices() -> Vec<String> {
     devices
 }
 
-fn probe_open(gts: &Gts, args: &ProbeArgs, g: &crane_config::Gts400Config) -> Result<(), Failure> {
+/// The configured position and angle encoders' readings in SI units, as crane-gts400
+/// turns them into `x` and `theta`: the sign of `[gts400]` times the count over the
+/// resolution of `[sensors]`; `pos` and `vel` (counts per ms) are encoders 1..=8.
+pub fn si_lines(
+    g: &crane_config::Gts400Config,
+    s: &crane_sensing::SensorSpec,
+    pos: &[f64; ENCODERS],
+    vel: &[f64; ENCODERS],
+) -> String {
+    let reading = |encoder: i16| {
+        let i = usize::try_from(encoder - 1).unwrap_or(0).min(ENCODERS - 1);
+        (pos[i], vel[i])
+    };
+    let (x_counts, v_counts) = reading(g.position_encoder);
+    let x_m = g.position_sign * x_counts / s.position_counts_per_m;
+    let v_m_per_s = g.position_sign * v_counts * 1e3 / s.position_counts_per_m;
+    let (th_counts, om_counts) = reading(g.angle_encoder);
+    let theta_rad = g.angle_sign * th_counts / s.angle_counts_per_rad;
+    let omega_rad_per_s = g.angle_sign * om_counts * 1e3 / s.angle_counts_per_rad;
+    format!(
+        "  x     enc{} {x_counts:>9.0} counts = {x_m:+.5} m, v {v_m_per_s:+.4} m/s\n  \
+         theta enc{} {th_counts:>9.0} counts = {theta_rad:+.4} rad ({:+.3} deg), omega \
+         {omega_rad_per_s:+.4} rad/s ({:+.2} deg/s)\n",
+        g.position_encoder,
+        g.angle_encoder,
+        theta_rad.to_degrees(),
+        omega_rad_per_s.to_degrees()
+    )
+}
+
+fn probe_open(
+    gts: &Gts,
+    args: &ProbeArgs,
+    config: &crane_config::Config,
+) -> Result<(), Failure> {
+    let g = &config.gts400;
+    let s = &config.sensors;
     println!(
         "GTS-400 at {} (GT_Open({}, {})); servo stays off. Axis {}: position encoder {}, \
          angle encoder {} (configured). Move the trolley and the payload by hand and watch \
@@ -79,6 +116,13 @@ fn probe_open(gts: &Gts, args: &ProbeArgs, g: &crane_config::Gts400Config) -> Re
         g.axis,
         g.position_encoder,
         g.angle_encoder
+    );
+    println!(
+        "In SI units: x = position_sign ({:+}) x count / {} counts/m, theta = angle_sign \
+         ({:+}) x count / {} counts/rad ([gts400] and [sensors], as crane-gts400 reads them; \
+         counts from the board's zero: crane-gts400 zeroes them at start-up if \
+         zero_encoders_at_start).",
+        g.position_sign, s.position_counts_per_m, g.angle_sign, s.angle_counts_per_rad
     );
     match opened_devices() {
         devices if devices.is_empty() => println!(
@@ -118,6 +162,7 @@ fn probe_open(gts: &Gts, args: &ProbeArgs, g: &crane_config::Gts400Config) -> Re
         println!("clock {clock} ms");
         println!("  {}", encoders[..4].join("  "));
         println!("  {}", encoders[4..].join("  "));
+        print!("{}", si_lines(g, s, &pos, &vel));
         println!(
             "  axis {} status {:#06x}: {}; {}",
             g.axis,
