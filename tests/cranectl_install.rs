@@ -53,7 +53,12 @@ fn a_dry_run_prints_the_plan_and_changes_nothing() {
         "{stdout}{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    assert!(stdout.contains("dry run, nothing is changed"), "{stdout}");
+    assert!(
+        stdout.starts_with(&format!(
+            "install crane-rt into {root_s}: the plan (dry run, nothing is changed)"
+        )),
+        "{stdout}"
+    );
     for expected in [
         "usr/local/bin/crane-sim",
         "usr/local/bin/cranectl",
@@ -73,6 +78,12 @@ fn a_dry_run_prints_the_plan_and_changes_nothing() {
     let out = cranectl(&["uninstall", "--dry-run", "--root", root_s]);
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "{stdout}");
+    assert!(
+        stdout.starts_with(&format!(
+            "uninstall crane-rt from {root_s}: the plan (dry run, nothing is changed)"
+        )),
+        "{stdout}"
+    );
     assert!(
         stdout.contains("remove  ") && stdout.contains("kept"),
         "{stdout}"

@@ -107,6 +107,8 @@ fn bad_input_exits_with_code_2_and_names_the_field() {
         &["sim", "--duration", "0"],
         &["sim", "--controller", "pid"],
         &["sim", "--config", "/nonexistent/crane.toml"],
+        &["config", "check", "--config", path.to_str().expect("utf8")],
+        // The deprecated positional form is the same check.
         &["config", "check", path.to_str().expect("utf8")],
     ] {
         let out = cranectl(args);
@@ -127,7 +129,7 @@ fn config_show_prints_a_file_that_checks() {
     let dir = scratch("show");
     let path = dir.join("shown.toml");
     std::fs::write(&path, &out.stdout).expect("write");
-    let check = cranectl(&["config", "check", path.to_str().expect("utf8")]);
+    let check = cranectl(&["config", "check", "--config", path.to_str().expect("utf8")]);
     assert!(
         check.status.success(),
         "{}",
@@ -136,16 +138,67 @@ fn config_show_prints_a_file_that_checks() {
     std::fs::remove_dir_all(dir).ok();
 }
 
+/// `config check` takes `--config FILE` like every other command; without it, the
+/// built-in configuration; the old positional `config check FILE` still works, with a
+/// warning that names the new form.
+#[test]
+fn config_check_takes_config_like_every_command() {
+    let shipped = concat!(env!("CARGO_MANIFEST_DIR"), "/config/sim.toml");
+    let out = cranectl(&["config", "check", "--config", shipped]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(String::from_utf8_lossy(&out.stdout), format!("{shipped}: ok\n"));
+    assert!(out.stderr.is_empty(), "{}", String::from_utf8_lossy(&out.stderr));
+
+    let out = Command::new(env!("CARGO_BIN_EXE_cranectl"))
+        .args(["config", "check"])
+        .env_remove("CRANE_CONFIG")
+        .output()
+        .expect("cranectl runs");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        String::from_utf8_lossy(&out.stdout).contains("built-in"),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+
+    let out = cranectl(&["config", "check", shipped]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(String::from_utf8_lossy(&out.stdout), format!("{shipped}: ok\n"));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("deprecated") && err.contains("config check --config FILE"),
+        "{err}"
+    );
+    // Both at once is a usage error.
+    let out = cranectl(&["config", "check", shipped, "--config", shipped]);
+    assert_eq!(out.status.code(), Some(2));
+    // The positional form is not advertised.
+    let help = cranectl(&["config", "check", "--help"]);
+    let help = String::from_utf8_lossy(&help.stdout);
+    assert!(help.contains("--config <FILE>") && !help.contains("[FILE]"), "{help}");
+}
+
+/// `cranectl --help` states the exit codes every command uses.
+#[test]
+fn the_help_states_the_exit_codes() {
+    let out = cranectl(&["--help"]);
+    assert!(out.status.success());
+    let help = String::from_utf8_lossy(&out.stdout);
+    for line in ["0  success", "1  the command failed", "2  bad input"] {
+        assert!(help.contains(line), "{line:?} not in:\n{help}");
+    }
+}
+
 #[test]
 fn every_shipped_config_checks() {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("config");
-    let mut files = vec![dir.join("sim.toml")];
+    let mut files = vec![dir.join("sim.toml"), dir.join("rig-fake.toml")];
     for entry in std::fs::read_dir(dir.join("scenarios")).expect("config/scenarios") {
         files.push(entry.expect("entry").path());
     }
     assert!(files.len() >= 4);
     for f in files {
-        let out = cranectl(&["config", "check", f.to_str().expect("utf8")]);
+        let out = cranectl(&["config", "check", "--config", f.to_str().expect("utf8")]);
         assert!(
             out.status.success(),
             "{}: {}",

@@ -309,11 +309,17 @@ fn a_second_simulator_is_refused_with_a_clear_message() {
         procs.child(first).try_wait().unwrap().is_none(),
         "the first simulator keeps running"
     );
-    // And `cranectl run` on that prefix refuses before starting anything.
+    // And `cranectl run` on that prefix refuses before starting anything, naming the
+    // running rig's processes only: not itself, not the test's watcher.
     let out = cranectl(&["run", "--prefix", &p, "--duration", "1"]);
     assert_eq!(out.status.code(), Some(1));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("a rig is already running"), "{err}");
+    assert!(
+        err.contains(&format!(
+            "a rig is already running on prefix {p:?} (crane-sim pid {pid}); stop it"
+        )),
+        "{err}"
+    );
 }
 
 /// `cranectl status` lists the processes with their counters; `cranectl move` changes
@@ -356,12 +362,86 @@ fn status_shows_the_running_rig_and_move_changes_the_target() {
     let text = ok(&cranectl(&["status", "--prefix", &p]));
     assert!(text.contains("crane-sim"), "{text}");
     assert!(text.contains("toward 0.2500 m"), "{text}");
-    assert!(text.contains("supervisor["), "{text}");
+    assert!(
+        text.starts_with(&format!("rig on prefix {p} at "))
+            && text.contains(": the newest samples of a 0.3 s snapshot"),
+        "{text}"
+    );
+    assert!(text.contains("supervisor at tick "), "{text}");
+    assert!(!text.contains('['), "a bare number in brackets: {text}");
 
     // A move with nothing to follow it is refused.
     let out = cranectl(&["move", "0.1", "--prefix", &prefix("nobody")]);
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("no controller is running"));
+}
+
+/// `cranectl status --watch` into a pipe: a whole snapshot about every 0.5 s, each after
+/// a separator line, until SIGINT, which ends it with exit code 0.
+#[test]
+fn status_watch_prints_snapshot_after_snapshot_until_sigint() {
+    use std::io::BufRead;
+    let _one = one_rig_at_a_time();
+    let p = prefix("watch");
+    let mut procs = Procs::default();
+    let rig = start_rig(&mut procs, &p, None);
+    let sim_pid = procs.child(rig.sim).id();
+    let mut watch = spawn_piped(Command::new(CRANECTL).args(["status", "--watch", "--prefix", &p]));
+    let stdout = watch.stdout.take().unwrap();
+    let (tx, rx) = std::sync::mpsc::channel();
+    let reader = std::thread::spawn(move || {
+        for line in std::io::BufReader::new(stdout).lines() {
+            if line.map(|l| tx.send(l)).is_err() {
+                break;
+            }
+        }
+    });
+    let mut lines: Vec<String> = Vec::new();
+    let headers = |lines: &[String]| lines.iter().filter(|l| l.starts_with("rig on ")).count();
+    assert!(
+        until(Duration::from_secs(30), || {
+            lines.extend(rx.try_iter());
+            headers(&lines) >= 4
+        }),
+        "fewer than 4 snapshots: {lines:#?}"
+    );
+    nix::sys::signal::kill(
+        nix::unistd::Pid::from_raw(watch.id() as i32),
+        nix::sys::signal::Signal::SIGINT,
+    )
+    .unwrap();
+    let mut code = None;
+    assert!(
+        until(Duration::from_secs(10), || {
+            code = watch.try_wait().unwrap().map(|s| s.code());
+            code.is_some()
+        }),
+        "status --watch did not stop on SIGINT"
+    );
+    assert_eq!(code, Some(Some(0)));
+    reader.join().unwrap();
+    lines.extend(rx.try_iter());
+    let text = lines.join("\n");
+    let snapshots: Vec<&str> = text.split(&format!("\n{}\n", "-".repeat(64))).collect();
+    assert!(snapshots.len() >= 4, "{text}");
+    let mut ticks = Vec::new();
+    for snapshot in &snapshots {
+        assert!(snapshot.starts_with(&format!("rig on prefix {p} at ")), "{snapshot}");
+        for process in ["crane-controller", "crane-sim", "crane-supervisor"] {
+            assert!(snapshot.contains(&format!("  {process} ")), "{snapshot}");
+        }
+        assert!(snapshot.contains(&format!(" pid {sim_pid}")), "{snapshot}");
+        assert!(snapshot.contains("supervisor at tick "), "{snapshot}");
+        let tick: u64 = snapshot
+            .split("sensor at tick ")
+            .nth(1)
+            .and_then(|rest| rest.split(':').next())
+            .and_then(|n| n.parse().ok())
+            .unwrap_or_else(|| panic!("no sensor tick: {snapshot}"));
+        ticks.push(tick);
+    }
+    // Each snapshot is a new one: the rig's ticks go on between them.
+    assert!(ticks.windows(2).all(|w| w[0] < w[1]), "{ticks:?}");
 }
 
 /// SIGTERM stops the simulator cleanly: exit code 0, a report, zero force at the end.

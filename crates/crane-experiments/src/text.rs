@@ -5,6 +5,7 @@
 use crate::ExperimentRuns;
 use crate::experiment::Run;
 use crate::paper::Experiment;
+use crane_metrics::NOT_REACHED;
 use crane_plant::Disturbance;
 use std::fmt::Write as _;
 
@@ -53,16 +54,21 @@ fn columns(experiment: Experiment) -> Vec<Column> {
     cols
 }
 
+/// A metric with `digits` decimals, or [`NOT_REACHED`].
+fn or_not_reached(v: Option<f64>, digits: usize) -> String {
+    v.map_or_else(|| NOT_REACHED.to_string(), |v| format!("{v:.digits$}"))
+}
+
 /// One run's row, in the order of [`columns`].
 fn cells(run: &Run, experiment: Experiment) -> Vec<String> {
     let m = &run.summary.metrics;
     let law = run.law;
     let deg = |r: f64| format!("{:.2}", r.to_degrees());
     let sim = [
-        m.transport_time_s
-            .map_or_else(|| "never".to_string(), |t| format!("{t:.2}")),
+        or_not_reached(m.transport_time_s, 2),
         deg(m.max_swing_rad),
-        m.residual_swing_rad.map_or_else(|| "-".to_string(), deg),
+        m.residual_swing_rad
+            .map_or_else(|| NOT_REACHED.to_string(), deg),
         format!("{:.1}", m.final_position_error_m * 1e3),
     ];
     let paper = [
@@ -83,14 +89,10 @@ fn cells(run: &Run, experiment: Experiment) -> Vec<String> {
         }
     }
     let s = &run.summary;
-    out.push(
-        m.settled_time_s
-            .map_or_else(|| "never".to_string(), |t| format!("{t:.3}")),
-    );
+    out.push(or_not_reached(m.settled_time_s, 3));
     if experiment == Experiment::One {
-        let or_dash = |v: Option<f64>| v.map_or_else(|| "-".to_string(), |v| format!("{v:.3}"));
-        out.push(or_dash(s.time_optimal_s));
-        out.push(or_dash(s.time_optimal_ratio));
+        out.push(or_not_reached(s.time_optimal_s, 3));
+        out.push(or_not_reached(s.time_optimal_ratio, 3));
     }
     out.push(format!("{:.2}", m.peak_force_n));
     out
@@ -138,8 +140,9 @@ pub(crate) fn footer(r: &ExperimentRuns) -> Vec<String> {
     };
     let mut lines = vec![
         format!(
-            "transport time: |x - x_d| <= {:.1} mm from then on (never: not at the end); \
-             residual swing: max |theta| after it; settled: besides, |theta| <= {} deg from \
+            "transport time: |x - x_d| <= {:.1} mm from then on ({NOT_REACHED}: not inside \
+             at the end, and then no residual swing, settled time or ratio); residual \
+             swing: max |theta| after it; settled: besides, |theta| <= {} deg from \
              then on; T_opt: the minimum time of the move with the largest swing the run \
              used (`cranectl limit`, docs/control-law.md; Experiment 1 only: a kicked \
              run's swing and settled time are the recovery's); \"-ff\": friction \

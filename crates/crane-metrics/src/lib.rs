@@ -20,6 +20,11 @@
 
 use serde::Serialize;
 
+/// How every table and text shows a metric that is absent (`None`, JSON `null`) because
+/// the move did not get there: not arrived, not settled, so no residual swing and no
+/// ratio to the limit (docs/metrics.md). One word for it everywhere.
+pub const NOT_REACHED: &str = "not reached";
+
 /// The thresholds that define "arrived" and "settled".
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MetricsSpec {

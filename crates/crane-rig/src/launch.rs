@@ -15,15 +15,24 @@ pub(crate) fn run_id() -> String {
     format!("{:08x}", ms as u32 ^ std::process::id().rotate_left(16))
 }
 
+/// The processes of the rig already running on a prefix, for the refusal of a second
+/// one: every `crane-*` process and the `cranectl run` that started them, each as
+/// `NAME pid N`; never this process itself, nor other operator tools that merely look
+/// at the rig (`cranectl status`, a test's watcher).
 pub(crate) fn describe(alive: &[(String, i32)]) -> String {
-    if alive.is_empty() {
-        return "process unknown".into();
-    }
-    alive
+    let me = i32::try_from(std::process::id()).unwrap_or(-1);
+    let rig: Vec<String> = alive
         .iter()
-        .map(|(n, pid)| format!("{n} pid {pid}"))
-        .collect::<Vec<_>>()
-        .join(", ")
+        .filter(|(name, pid)| {
+            *pid != me && (name.starts_with("crane-") || name.as_str() == "cranectl-run")
+        })
+        .map(|(name, pid)| format!("{name} pid {pid}"))
+        .collect();
+    if rig.is_empty() {
+        "its processes are not known: none alive has joined the prefix".into()
+    } else {
+        rig.join(", ")
+    }
 }
 
 /// Where crane-sim and crane-controller are: `--bin-dir`, else next to this cranectl.
@@ -87,5 +96,28 @@ impl TempConfig {
 impl Drop for TempConfig {
     fn drop(&mut self) {
         let _ = std::fs::remove_file(&self.0);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_running_rig_is_named_without_this_process_or_mere_observers() {
+        let me = std::process::id() as i32;
+        let alive = [
+            ("crane-controller".to_string(), 12),
+            ("crane-sim".to_string(), 11),
+            ("cranectl-run".to_string(), 10),
+            ("cranectl-run".to_string(), me),
+            ("cranectl-status".to_string(), 13),
+            ("test-watch".to_string(), 14),
+        ];
+        assert_eq!(
+            describe(&alive),
+            "crane-controller pid 12, crane-sim pid 11, cranectl-run pid 10"
+        );
+        assert!(describe(&alive[3..]).contains("not known"));
     }
 }

@@ -5,8 +5,9 @@
 //!   children ([`children`]: a small process supervisor that stops them in order), the
 //!   supervisor armed, the set-point sent, the move scored live from the channels
 //!   (`crane_runs::Score`), the outcome ([`outcome`]) with its text for people;
-//! - [`operator`]: the operator protocol `move`, `estop`, `reset` and `status` speak to
-//!   a running rig.
+//! - [`operator`]: the operator protocol `move`, `estop` and `reset` speak to a running
+//!   rig;
+//! - [`status`]: `status` and `status --watch`, snapshots of a running rig.
 //!
 //! It prints only the notes an operator needs while a run goes on (on stderr); results
 //! come back as data with a text form, and failures as [`RigError`].
@@ -17,6 +18,7 @@ mod launch;
 pub mod operator;
 pub mod outcome;
 pub mod session;
+pub mod status;
 
 pub use error::RigError;
 pub use outcome::{BenchResult, RigOutcome};

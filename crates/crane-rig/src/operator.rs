@@ -1,16 +1,16 @@
-//! The operator's protocol, as `cranectl move`, `estop`, `reset` and `status` speak it
-//! to a running rig over its channels (docs/safety.md, docs/operations.md).
+//! The operator's protocol, as `cranectl move`, `estop` and `reset` speak it to a
+//! running rig over its channels (docs/safety.md, docs/operations.md); `status` is
+//! [`crate::status`].
 
 use crate::RigError;
 use crane_envelope::Check;
 use crane_ipc::{
-    CommandSample, ProcessKind, Reason, RequestKind, RequestSample, Rig, SensorSample,
-    SetpointSample, StatusSample, SupervisorSample, SupervisorState, policy,
+    ProcessKind, Reason, RequestKind, RequestSample, Rig, SetpointSample, SupervisorSample,
+    SupervisorState,
 };
 use crane_runs::reason_text;
-use crane_tick::{DisplayNs, monotonic_ns};
+use crane_tick::monotonic_ns;
 use serde::Serialize;
-use std::fmt;
 use std::time::{Duration, Instant};
 
 /// How long to wait for the supervisor's first verdict, and for its answer.
@@ -103,12 +103,12 @@ pub fn supervisor_text(v: Option<&SupervisorView>) -> String {
     };
     let mut out = match &v.reason {
         None if v.state == "recovering" => format!(
-            "  supervisor[{}]: RECOVERING (the recovery law holds the trolley and damps the \
-             swing; armed once at rest)\n",
+            "  supervisor at tick {}: RECOVERING (the recovery law holds the trolley and \
+             damps the swing; armed once at rest)\n",
             v.seq
         ),
-        None => format!("  supervisor[{}]: ARMED\n", v.seq),
-        Some(r) => format!("  supervisor[{}]: TRIPPED, {r}\n", v.seq),
+        None => format!("  supervisor at tick {}: ARMED\n", v.seq),
+        Some(r) => format!("  supervisor at tick {}: TRIPPED, {r}\n", v.seq),
     };
     out.push_str(&format!(
         "    {} trips, {} resets and recoveries accepted, {} refused, {} e-stops\n",
@@ -361,8 +361,6 @@ pub fn wait_for_recovery(
     )))
 }
 
-/// How long `status` listens for samples and answers.
-const LISTEN: Duration = Duration::from_millis(300);
 /// How long `move` waits for the controller to take the target.
 const ACK_TIMEOUT: Duration = Duration::from_secs(5);
 
@@ -407,183 +405,4 @@ pub fn move_to(prefix: &str, target_m: f64) -> Result<u64, RigError> {
         "the controller on prefix {prefix:?} did not take the target within {} s (is the I/O process ticking?)",
         ACK_TIMEOUT.as_secs()
     )))
-}
-
-/// A rig's state as `status` shows it; [`fmt::Display`] is its text form.
-#[derive(Debug, Serialize)]
-pub struct Status {
-    prefix: String,
-    processes: Vec<ProcessStatus>,
-    supervisor: Option<SupervisorView>,
-    last_sensor: Option<SensorView>,
-    last_command: Option<CommandView>,
-}
-
-#[derive(Debug, Serialize)]
-struct ProcessStatus {
-    process: String,
-    pid: i32,
-    /// From its answer to the report request, if it answered.
-    report: Option<StatusView>,
-}
-
-#[derive(Debug, Serialize)]
-struct StatusView {
-    ticks: u64,
-    overruns: u64,
-    missed: u64,
-    scheduling: String,
-    lateness: crane_ipc::PercentilesNs,
-    compute: crane_ipc::PercentilesNs,
-    latency: crane_ipc::PercentilesNs,
-}
-
-#[derive(Debug, Serialize)]
-struct SensorView {
-    seq: u64,
-    x_m: f64,
-    v_m_per_s: f64,
-    theta_rad: f64,
-    omega_rad_per_s: f64,
-    applied_force_n: f64,
-    flags: u32,
-}
-
-#[derive(Debug, Serialize)]
-struct CommandView {
-    seq: u64,
-    force_n: f64,
-    target_m: f64,
-    flags: u32,
-}
-
-/// `cranectl status`: what the rig on `prefix` is doing, from what its channels carry
-/// over a short listen and the processes' answers to a report request. Read-only: it
-/// subscribes and asks through observer slots, never the safety chain's.
-pub fn status(prefix: String) -> Result<Status, RigError> {
-    let (rig, _) = Rig::open(&prefix, "cranectl-status")?;
-    let sensor_sub = rig.sensor()?.observer(4)?;
-    let command_sub = rig.command()?.observer(4)?;
-    let verdict_sub = rig.supervisor()?.observer(4)?;
-    let status_sub = rig.status()?.observer(64)?;
-    let request_pub = rig.request()?.observer_publisher(&rig)?;
-    request_pub.send(RequestSample::new(
-        RequestKind::Report,
-        None,
-        monotonic_ns(),
-    ))?;
-    let mut last_sensor: Option<SensorSample> = None;
-    let mut last_command: Option<CommandSample> = None;
-    let mut last_verdict: Option<SupervisorSample> = None;
-    let mut answers: Vec<StatusSample> = Vec::new();
-    let until = Instant::now() + LISTEN;
-    while Instant::now() < until {
-        sensor_sub.drain(|s| last_sensor = Some(s))?;
-        command_sub.drain(|c| last_command = Some(c))?;
-        verdict_sub.drain(|v| last_verdict = Some(v))?;
-        status_sub.drain(|s| answers.push(s))?;
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    let processes = rig
-        .alive_processes()
-        .into_iter()
-        .filter(|(name, _)| name.starts_with("crane-"))
-        .map(|(process, pid)| {
-            let report = answers
-                .iter()
-                .rev()
-                .find(|a| a.pid as i32 == pid && a.process().is_ok_and(|k| k.binary() == process))
-                .map(|a| StatusView {
-                    ticks: a.ticks,
-                    overruns: a.overruns,
-                    missed: a.missed,
-                    scheduling: if a.policy == policy::FIFO {
-                        format!("SCHED_FIFO {}", a.priority)
-                    } else {
-                        "SCHED_OTHER".into()
-                    },
-                    lateness: a.lateness,
-                    compute: a.compute,
-                    latency: a.latency,
-                });
-            ProcessStatus {
-                process,
-                pid,
-                report,
-            }
-        })
-        .collect();
-    let status = Status {
-        prefix,
-        processes,
-        supervisor: last_verdict.as_ref().map(Into::into),
-        last_sensor: last_sensor.map(|s| SensorView {
-            seq: s.seq,
-            x_m: s.x_m,
-            v_m_per_s: s.v_m_per_s,
-            theta_rad: s.theta_rad,
-            omega_rad_per_s: s.omega_rad_per_s,
-            applied_force_n: s.applied_force_n,
-            flags: s.flags,
-        }),
-        last_command: last_command.map(|c| CommandView {
-            seq: c.seq,
-            force_n: c.force_n,
-            target_m: c.target_m,
-            flags: c.flags,
-        }),
-    };
-    Ok(status)
-}
-
-impl fmt::Display for Status {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&status_text(self))
-    }
-}
-
-fn status_text(s: &Status) -> String {
-    let mut out = format!("rig on prefix {}\n", s.prefix);
-    if s.processes.is_empty() {
-        out.push_str("  no crane process is running\n");
-    }
-    for p in &s.processes {
-        match &p.report {
-            Some(r) => out.push_str(&format!(
-                "  {:17} pid {:>7}  {}  {} ticks, {} overruns, {} missed; lateness p99 {}, compute p99 {}\n",
-                p.process,
-                p.pid,
-                r.scheduling,
-                r.ticks,
-                r.overruns,
-                r.missed,
-                DisplayNs(r.lateness.p99_ns),
-                DisplayNs(r.compute.p99_ns)
-            )),
-            None => out.push_str(&format!(
-                "  {:17} pid {:>7}  (did not answer the report request)\n",
-                p.process, p.pid
-            )),
-        }
-    }
-    out.push_str(&supervisor_text(s.supervisor.as_ref()));
-    match &s.last_sensor {
-        Some(x) => out.push_str(&format!(
-            "  sensor[{}]: x {:.4} m, v {:.4} m/s, theta {:.3} deg, force applied {:.2} N\n",
-            x.seq,
-            x.x_m,
-            x.v_m_per_s,
-            x.theta_rad.to_degrees(),
-            x.applied_force_n
-        )),
-        None => out.push_str("  no sensor sample (no I/O process ticking)\n"),
-    }
-    match &s.last_command {
-        Some(c) => out.push_str(&format!(
-            "  command[{}]: {:.2} N toward {:.4} m\n",
-            c.seq, c.force_n, c.target_m
-        )),
-        None => out.push_str("  no command sample (no controller answering)\n"),
-    }
-    out
 }

@@ -119,19 +119,50 @@ fn find<'a>(outcome: &'a RigOutcome, process: &str) -> Option<&'a ProcessReport>
     outcome.processes.iter().find(|p| p.process == process)
 }
 
-/// The timing of each process, for the text output of `run`.
+/// The I/O process's report: the simulator's or the board's.
+fn io_report(o: &RigOutcome) -> Option<&ProcessReport> {
+    find(o, "crane-sim").or_else(|| find(o, "crane-gts400"))
+}
+
+/// The first line of `run`'s text: how long the move ran, and how the rig kept time
+/// (`period_s`: the tick, `control.period_s`).
+pub fn header(o: &RigOutcome, period_s: f64) -> String {
+    let io = io_report(o).map_or("the I/O process", |p| p.process.as_str());
+    let seconds = o.move_ticks as f64 * period_s;
+    let ms = period_s * 1e3;
+    let clock = if o.mode == crate::Mode::Lockstep.name() {
+        format!(
+            "in lockstep, not real time: {io} steps as soon as the controller has answered, \
+             as fast as the processes go"
+        )
+    } else {
+        format!("in real time: {io} ticks every {ms} ms on the wall clock")
+    };
+    format!(
+        "rig run on prefix {}: a move of {} ticks ({seconds:.1} s) {clock}\n",
+        o.prefix, o.move_ticks
+    )
+}
+
+/// The timing of each process, for the text output of `run`: each figure as the
+/// process measured it live (`cranectl report` recomputes its own from the record's
+/// stamps, over other samples: docs/realtime.md, "What run, report and status count").
 pub fn timing_table(o: &RigOutcome) -> String {
-    let mut out = format!("timing ({} mode, prefix {}):\n", o.mode, o.prefix);
-    if let Some(sim) = find(o, "crane-sim").or_else(|| find(o, "crane-gts400")) {
+    let mut out = format!(
+        "timing ({} mode, prefix {}; measured live by each process):\n",
+        o.mode, o.prefix
+    );
+    if let Some(sim) = io_report(o) {
         if o.mode == "realtime" {
             out.push_str(&format!(
-                "  tick lateness             {}\n",
+                "  tick lateness             {}\n    (wake-up after each tick's deadline, every tick)\n",
                 sim.timing.lateness
             ));
         }
         out.push_str(&format!(
-            "  sensor-to-command latency {}\n",
-            sim.timing.latency
+            "  sensor-to-command latency {}\n    (only the commands {} applied in their own tick; \
+             late ones are counted below, not here)\n",
+            sim.timing.latency, sim.process
         ));
         out.push_str(&format!(
             "  {}: {} ticks, {} overruns, {} commands a tick late, {} missed (zero force), {} waiting for the controller; {}\n",
@@ -201,7 +232,7 @@ pub struct BenchResult {
 
 impl From<&RigOutcome> for BenchResult {
     fn from(o: &RigOutcome) -> Self {
-        let sim = find(o, "crane-sim").or_else(|| find(o, "crane-gts400"));
+        let sim = io_report(o);
         let ctl = find(o, "crane-controller");
         BenchResult {
             ticks: sim.map_or(0, |s| s.ticks),
@@ -224,8 +255,9 @@ impl From<&RigOutcome> for BenchResult {
 
 /// The bench figures, for the text output of `bench`.
 pub fn bench_table(b: &BenchResult, o: &RigOutcome) -> String {
+    let io = io_report(o).map_or("the I/O process", |p| p.process.as_str());
     let mut out = format!(
-        "bench: {} ticks of the simulated rig in real time ({} controller, prefix {})\n",
+        "bench: {} ticks of the rig in real time ({io}, {} controller, prefix {})\n",
         b.ticks, o.summary.controller, o.prefix
     );
     for (p, s) in &b.scheduling {

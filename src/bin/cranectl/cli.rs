@@ -3,6 +3,14 @@
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 
+/// The exit codes, as `main.rs`'s `Failure::exit_code` gives them.
+const EXIT_CODES: &str = "Exit codes (every command):
+  0  success
+  1  the command failed at run time, or the rig refused it (a supervisor that refuses a
+     reset, no controller running, a process that died, an interrupted run)
+  2  bad input: a command-line argument, a configuration value (named with its file,
+     field and allowed range) or a file that cannot be read";
+
 /// Operate and study the crane-rt gantry-crane controller.
 ///
 /// crane-rt moves a trolley to a target position on its rail while damping the swing
@@ -10,7 +18,12 @@ use std::path::PathBuf;
 /// simulated crane and shows what they do. Every command works without a
 /// configuration file: the simulated rig of config/sim.toml is built in.
 #[derive(Debug, Parser)]
-#[command(name = "cranectl", version, propagate_version = true)]
+#[command(
+    name = "cranectl",
+    version,
+    propagate_version = true,
+    after_help = EXIT_CODES
+)]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
@@ -62,14 +75,23 @@ pub enum Command {
     /// p99, p99.9, max) and the scheduling policy each process obtained. Compare with
     /// cyclictest on the same machine (docs/realtime.md).
     ///
+    /// It writes no run file unless --log: the logger is one more process on the
+    /// machine, and a bench measures the tick, not a move worth keeping.
+    ///
     /// Example: cranectl bench --duration 30 --json
-    Bench(RigArgs),
+    Bench(BenchArgs),
     /// Send a new target position to a running rig.
     ///
     /// Example: cranectl move 0.2
     Move(MoveArgs),
     /// Show which crane processes are running on a service prefix, their counters, the
     /// supervisor's state with its last trip, and the last samples.
+    ///
+    /// A snapshot: cranectl listens to the channels for 0.3 s and asks every process
+    /// for its counters; the newest samples of that window are shown. --watch redraws
+    /// it about every 0.5 s until Ctrl-C.
+    ///
+    /// Example: cranectl status --watch
     Status(StatusArgs),
     /// Trip the supervisor at once (from any terminal): the I/O process goes to its safe
     /// state and stays there until `cranectl reset`.
@@ -139,11 +161,18 @@ pub enum ConfigCommand {
         #[arg(long, value_name = "FILE")]
         config: Option<PathBuf>,
     },
-    /// Check a configuration file, including the controller design; exit code 2 if bad.
+    /// Check a configuration, including the controller design; exit code 2 if bad.
+    ///
+    /// Example: cranectl config check --config my-scenario.toml
     Check {
-        /// Configuration file to check.
-        #[arg(value_name = "FILE")]
-        config: PathBuf,
+        /// Configuration file to check (default: the file named by CRANE_CONFIG, else the
+        /// built-in config/sim.toml).
+        #[arg(long, value_name = "FILE")]
+        config: Option<PathBuf>,
+        /// Deprecated: the file as a positional argument (`config check FILE`); use
+        /// --config FILE, as every other command does.
+        #[arg(value_name = "FILE", hide = true, conflicts_with = "config")]
+        file: Option<PathBuf>,
     },
 }
 
@@ -258,7 +287,7 @@ pub struct LimitArgs {
 
 /// How `run` and `bench` start the simulated rig.
 #[derive(Debug, Args)]
-pub struct RigArgs {
+pub struct RigStart {
     #[command(flatten)]
     pub run: RunArgs,
     /// Control law (default: control.controller in the config).
@@ -292,11 +321,32 @@ pub struct RigArgs {
     /// instead of waiting for an operator's `cranectl reset` (for the fake board).
     #[arg(long, conflicts_with = "no_arm")]
     pub arm: bool,
+}
+
+/// `cranectl run`: a move, recorded by the logger unless --no-log.
+#[derive(Debug, Args)]
+pub struct RigArgs {
+    #[command(flatten)]
+    pub rig: RigStart,
     /// Do not start the logger: no run file.
     #[arg(long)]
     pub no_log: bool,
     /// Directory of the run file (default: logger.dir in the config, `runs`).
     #[arg(long, value_name = "DIR", conflicts_with = "no_log")]
+    pub log_dir: Option<PathBuf>,
+}
+
+/// `cranectl bench`: the tick measured, with no run file unless --log.
+#[derive(Debug, Args)]
+pub struct BenchArgs {
+    #[command(flatten)]
+    pub rig: RigStart,
+    /// Also start the logger and write a run file (its load is then part of what is
+    /// measured).
+    #[arg(long)]
+    pub log: bool,
+    /// Directory of the run file (default: logger.dir in the config, `runs`).
+    #[arg(long, value_name = "DIR", requires = "log")]
     pub log_dir: Option<PathBuf>,
 }
 
@@ -339,9 +389,14 @@ pub struct ResetArgs {
 pub struct StatusArgs {
     #[command(flatten)]
     pub rig: RigSelect,
-    /// Print the status as one JSON object.
+    /// Print the status as one JSON object (with --watch: one per line, each a
+    /// snapshot).
     #[arg(long)]
     pub json: bool,
+    /// Redraw the status about every 0.5 s until Ctrl-C (on a terminal, in place; into a
+    /// pipe or file, each snapshot after the last, below a separator line).
+    #[arg(long)]
+    pub watch: bool,
 }
 
 /// Which running rig a command talks to.

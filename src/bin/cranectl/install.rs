@@ -19,15 +19,16 @@ fn io_process(io: IoArg) -> IoProcess {
 }
 
 /// Print the plan, applying each step after its line unless `dry_run`, so that the
-/// step a failure stopped at is the last one printed.
+/// step a failure stopped at is the last one printed. `what` is the heading: "install
+/// crane-rt into" or "uninstall crane-rt from".
 fn execute(what: &str, root: &Path, plan: &[Step], dry_run: bool) -> Result<(), Failure> {
     if dry_run {
         println!(
-            "{what} crane-rt into {}: the plan (dry run, nothing is changed)",
+            "{what} {}: the plan (dry run, nothing is changed)",
             root.display()
         );
     } else {
-        println!("{what} crane-rt into {}", root.display());
+        println!("{what} {}", root.display());
     }
     for step in plan {
         println!("  {step}");
@@ -53,7 +54,7 @@ pub fn install(args: &InstallArgs) -> Result<(), Failure> {
         io: io_process(args.io),
     };
     let plan = install_plan(&options)?;
-    execute("install", &args.root, &plan, args.dry_run)?;
+    execute("install crane-rt into", &args.root, &plan, args.dry_run)?;
     if !args.dry_run {
         let io = io_unit(options.io);
         println!("done: {io} is crane-io.service. Next (docs/operations.md):");
@@ -72,5 +73,5 @@ pub fn uninstall(args: &UninstallArgs) -> Result<(), Failure> {
         purge: args.purge,
     };
     let plan = uninstall_plan(&options)?;
-    execute("uninstall", &args.root, &plan, args.dry_run)
+    execute("uninstall crane-rt from", &args.root, &plan, args.dry_run)
 }

@@ -1,8 +1,9 @@
 //! `cranectl`, the operator's command line for crane-rt.
 //!
 //! Thin: parse the arguments, load and check the configuration, run the command, map
-//! the result to an exit code (0 success, 1 the command failed, 2 bad input: a
-//! configuration value, a command-line argument or a file that cannot be read).
+//! the result to an exit code (0 success, 1 the command failed or the rig refused it,
+//! 2 bad input: a configuration value, a command-line argument or a file that cannot be
+//! read); `cranectl --help` lists them (`cli.rs`, `EXIT_CODES`).
 
 mod cli;
 mod compare;
@@ -116,11 +117,11 @@ fn run(cli: Cli) -> Result<(), Failure> {
         Command::Install(args) => install::install(&args),
         Command::Uninstall(args) => install::uninstall(&args),
         Command::Run(args) => {
-            let config = load(args.run.config.as_deref())?;
+            let config = load(args.rig.run.config.as_deref())?;
             rig::run(&config, &args)
         }
         Command::Bench(args) => {
-            let config = load(args.run.config.as_deref())?;
+            let config = load(args.rig.run.config.as_deref())?;
             rig::bench(&config, &args)
         }
         Command::Move(args) => operate::move_to(&args),
@@ -143,8 +144,14 @@ fn run(cli: Cli) -> Result<(), Failure> {
                 );
                 Ok(())
             }
-            ConfigCommand::Check { config } => {
-                let config = Config::load(&config)?;
+            ConfigCommand::Check { config, file } => {
+                if file.is_some() {
+                    eprintln!(
+                        "warning: `cranectl config check FILE` is deprecated: use `cranectl \
+                         config check --config FILE`, as every other command takes it"
+                    );
+                }
+                let config = Config::load_or_default(config.or(file).as_deref())?;
                 config.control.build(&config.source_name)?;
                 config
                     .control

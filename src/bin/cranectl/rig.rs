@@ -3,10 +3,10 @@
 //! printed.
 
 use crate::Failure;
-use crate::cli::{ModeArg, RigArgs};
+use crate::cli::{BenchArgs, ModeArg, RigArgs, RigStart};
 use crate::moves;
 use crane_config::Config;
-use crane_rig::outcome::{bench_table, run_file_lines, timing_table};
+use crane_rig::outcome::{bench_table, header, run_file_lines, timing_table};
 use crane_rig::{BenchResult, Mode, RigOptions, RigOutcome};
 use crane_runs::summary;
 use std::io::Write;
@@ -20,15 +20,20 @@ fn emit(text: &str) {
 
 /// `cranectl run`.
 pub fn run(config: &Config, args: &RigArgs) -> Result<(), Failure> {
-    let (config, outcome) = execute(config, args, args.mode)?;
-    if args.json {
+    let log = Log {
+        on: !args.no_log,
+        dir: args.log_dir.clone(),
+    };
+    let (config, outcome) = execute(config, &args.rig, args.rig.mode, log)?;
+    if args.rig.json {
         emit(&format!(
             "{}\n",
             serde_json::to_string_pretty(&outcome).map_err(Failure::runtime)?
         ));
     } else {
         emit(&format!(
-            "{}\n{}{}",
+            "{}{}\n{}{}",
+            header(&outcome, config.control.period_s),
             summary::table(&outcome.summary, &config),
             timing_table(&outcome),
             run_file_lines(&outcome)
@@ -40,15 +45,19 @@ pub fn run(config: &Config, args: &RigArgs) -> Result<(), Failure> {
 }
 
 /// `cranectl bench`.
-pub fn bench(config: &Config, args: &RigArgs) -> Result<(), Failure> {
-    if args.mode == ModeArg::Lockstep {
+pub fn bench(config: &Config, args: &BenchArgs) -> Result<(), Failure> {
+    if args.rig.mode == ModeArg::Lockstep {
         return Err(Failure::Input(
             "--mode lockstep: bench measures the real-time tick; leave --mode out".into(),
         ));
     }
-    let (_, outcome) = execute(config, args, ModeArg::Realtime)?;
+    let log = Log {
+        on: args.log,
+        dir: args.log_dir.clone(),
+    };
+    let (_, outcome) = execute(config, &args.rig, ModeArg::Realtime, log)?;
     let bench = BenchResult::from(&outcome);
-    if args.json {
+    if args.rig.json {
         emit(&format!(
             "{}\n",
             serde_json::to_string_pretty(&bench).map_err(Failure::runtime)?
@@ -63,12 +72,19 @@ pub fn bench(config: &Config, args: &RigArgs) -> Result<(), Failure> {
     outcome.failure().map_or(Ok(()), |e| Err(e.into()))
 }
 
+/// Whether the logger runs, and where its run file goes.
+struct Log {
+    on: bool,
+    dir: Option<std::path::PathBuf>,
+}
+
 /// One run, with the effective configuration (returned with the outcome); the
 /// trajectory file named, as it is closed.
 fn execute(
     config: &Config,
-    args: &RigArgs,
+    args: &RigStart,
     mode: ModeArg,
+    log: Log,
 ) -> Result<(Config, RigOutcome), Failure> {
     moves::check_duration(args.run.duration)?;
     let config = effective(config, args)?;
@@ -82,8 +98,8 @@ fn execute(
         csv: args.csv.clone(),
         no_arm: args.no_arm,
         arm: args.arm,
-        no_log: args.no_log,
-        log_dir: args.log_dir.clone(),
+        no_log: !log.on,
+        log_dir: log.dir,
     };
     let outcome = crane_rig::execute(&config, &options)?;
     if let Some((path, rows)) = &outcome.trajectory
@@ -95,7 +111,7 @@ fn execute(
 }
 
 /// The configuration with the command-line layers and the prefix applied.
-fn effective(config: &Config, args: &RigArgs) -> Result<Config, Failure> {
+fn effective(config: &Config, args: &RigStart) -> Result<Config, Failure> {
     let mut layers = moves::overrides(args.controller, args.run.target, None);
     if let Some(prefix) = &args.prefix {
         layers.push(("--prefix", crane_config::prefix_layer(prefix)));
