@@ -145,16 +145,31 @@ fn config_show_prints_a_file_that_checks() {
 fn config_check_takes_config_like_every_command() {
     let shipped = concat!(env!("CARGO_MANIFEST_DIR"), "/config/sim.toml");
     let out = cranectl(&["config", "check", "--config", shipped]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    assert_eq!(String::from_utf8_lossy(&out.stdout), format!("{shipped}: ok\n"));
-    assert!(out.stderr.is_empty(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(
+        String::from_utf8_lossy(&out.stdout),
+        format!("{shipped}: ok\n")
+    );
+    assert!(
+        out.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 
     let out = Command::new(env!("CARGO_BIN_EXE_cranectl"))
         .args(["config", "check"])
         .env_remove("CRANE_CONFIG")
         .output()
         .expect("cranectl runs");
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     assert!(
         String::from_utf8_lossy(&out.stdout).contains("built-in"),
         "{}",
@@ -162,8 +177,15 @@ fn config_check_takes_config_like_every_command() {
     );
 
     let out = cranectl(&["config", "check", shipped]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    assert_eq!(String::from_utf8_lossy(&out.stdout), format!("{shipped}: ok\n"));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(
+        String::from_utf8_lossy(&out.stdout),
+        format!("{shipped}: ok\n")
+    );
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
         err.contains("deprecated") && err.contains("config check --config FILE"),
@@ -175,7 +197,10 @@ fn config_check_takes_config_like_every_command() {
     // The positional form is not advertised.
     let help = cranectl(&["config", "check", "--help"]);
     let help = String::from_utf8_lossy(&help.stdout);
-    assert!(help.contains("--config <FILE>") && !help.contains("[FILE]"), "{help}");
+    assert!(
+        help.contains("--config <FILE>") && !help.contains("[FILE]"),
+        "{help}"
+    );
 }
 
 /// `cranectl --help` states the exit codes every command uses.

@@ -359,7 +359,10 @@ fn the_probe_reads_everything_in_counts_and_si_units_and_never_enables_the_servo
     // Every reading: the counts and their SI values, which agree.
     let number = |word: &str| word.trim_start_matches('(').parse::<f64>().unwrap();
     let mut swinging = 0;
-    let xs: Vec<&str> = text.lines().filter(|l| l.trim_start().starts_with("x ")).collect();
+    let xs: Vec<&str> = text
+        .lines()
+        .filter(|l| l.trim_start().starts_with("x "))
+        .collect();
     let thetas: Vec<&str> = text
         .lines()
         .filter(|l| l.trim_start().starts_with("theta "))
@@ -372,7 +375,11 @@ fn the_probe_reads_everything_in_counts_and_si_units_and_never_enables_the_servo
         assert!((number(w[5]) - number(w[2]) / 50000.0).abs() < 1e-5, "{x}");
         // "theta enc2 <n> counts = <rad> rad (<deg> deg), omega ..."
         let w: Vec<&str> = theta.split_whitespace().collect();
-        assert_eq!((w[1], w[3], w[6], w[8]), ("enc2", "counts", "rad", "deg),"), "{theta}");
+        assert_eq!(
+            (w[1], w[3], w[6], w[8]),
+            ("enc2", "counts", "rad", "deg),"),
+            "{theta}"
+        );
         let (counts, rad, deg) = (number(w[2]), number(w[5]), number(w[7]));
         assert!((rad + counts / 1000.0).abs() < 1e-4, "{theta}");
         assert!((deg - rad.to_degrees()).abs() < 0.01, "{theta}");
@@ -390,7 +397,14 @@ fn the_probe_reads_everything_in_counts_and_si_units_and_never_enables_the_servo
 fn a_bare_library_name_found_nowhere_names_the_places_looked_at() {
     let config = board_config("nowhere", "libcrane_no_board.so", "");
     let out = Command::new(CRANECTL)
-        .args(["gts", "probe", "--config", config.to_str().unwrap(), "--count", "1"])
+        .args([
+            "gts",
+            "probe",
+            "--config",
+            config.to_str().unwrap(),
+            "--count",
+            "1",
+        ])
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(1));

@@ -426,7 +426,10 @@ fn status_watch_prints_snapshot_after_snapshot_until_sigint() {
     assert!(snapshots.len() >= 4, "{text}");
     let mut ticks = Vec::new();
     for snapshot in &snapshots {
-        assert!(snapshot.starts_with(&format!("rig on prefix {p} at ")), "{snapshot}");
+        assert!(
+            snapshot.starts_with(&format!("rig on prefix {p} at ")),
+            "{snapshot}"
+        );
         for process in ["crane-controller", "crane-sim", "crane-supervisor"] {
             assert!(snapshot.contains(&format!("  {process} ")), "{snapshot}");
         }

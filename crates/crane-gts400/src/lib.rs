@@ -227,7 +227,7 @@ impl Gts {
                     })?;
                     return Gts::resolve(library, path.clone());
                 }
-                locate::Place::File(path) => looked.push(format!("{place} (no such file)")),
+                locate::Place::File(_) => looked.push(format!("{place} (no such file)")),
                 locate::Place::Loader(name) => match open(name) {
                     Ok(library) => return Gts::resolve(library, name.clone()),
                     Err(reason) => looked.push(format!("{place} ({reason})")),

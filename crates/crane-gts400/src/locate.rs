@@ -90,7 +90,11 @@ mod tests {
             "./libgts.so",
             "../libgts.so",
         ] {
-            assert_eq!(places(Path::new(p), exe), [Place::File(PathBuf::from(p))], "{p}");
+            assert_eq!(
+                places(Path::new(p), exe),
+                [Place::File(PathBuf::from(p))],
+                "{p}"
+            );
         }
     }
 }

@@ -6,8 +6,8 @@
 use crate::RigError;
 use crate::operator::{SupervisorView, supervisor_text};
 use crane_ipc::{
-    CommandSample, RequestKind, RequestSample, Rig, SensorSample, StatusSample,
-    SupervisorSample, policy,
+    CommandSample, RequestKind, RequestSample, Rig, SensorSample, StatusSample, SupervisorSample,
+    policy,
 };
 use crane_tick::{DisplayNs, monotonic_ns};
 use serde::Serialize;

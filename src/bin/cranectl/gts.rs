@@ -99,11 +99,7 @@ pub fn si_lines(
     )
 }
 
-fn probe_open(
-    gts: &Gts,
-    args: &ProbeArgs,
-    config: &crane_config::Config,
-) -> Result<(), Failure> {
+fn probe_open(gts: &Gts, args: &ProbeArgs, config: &crane_config::Config) -> Result<(), Failure> {
     let g = &config.gts400;
     let s = &config.sensors;
     println!(
