@@ -25,8 +25,28 @@ pub enum ReadProblem {
         /// Channel records before `offset`, all intact.
         whole_records: u64,
     },
+    /// A frame inside a zstd block is damaged or cut short (the block itself is whole
+    /// and its checksum matches: the writer compressed a damaged run of frames), or a
+    /// record follows the end record inside the block.
+    #[error(
+        "corrupt record at byte offset {offset_in_block} of the zstd block at byte offset \
+         {offset} (offsets in the decompressed block): {what} ({whole_records} whole records \
+         before it are intact)"
+    )]
+    InBlock {
+        /// Byte offset in the file of the block's frame.
+        offset: u64,
+        /// Byte offset of the damaged frame in the decompressed block.
+        offset_in_block: u64,
+        /// What is wrong, with what was found and what was expected.
+        what: String,
+        /// Channel records before it (in earlier blocks and frames, and in this block),
+        /// all intact.
+        whole_records: u64,
+    },
     /// A frame is damaged: bad sync word, unknown channel, a length that is not the
-    /// channel's record size, or a checksum mismatch.
+    /// channel's record size, or a checksum mismatch; for a zstd block, also a zstd
+    /// frame that does not decompress to the length the block states.
     #[error(
         "corrupt record at byte offset {offset}: {what} ({whole_records} whole records before \
          it are intact)"
@@ -42,10 +62,24 @@ pub enum ReadProblem {
 }
 
 impl ReadProblem {
-    /// Byte offset in the file of the frame where reading stopped.
+    /// Byte offset in the file of the frame where reading stopped (for a problem inside
+    /// a zstd block, of the block's frame).
     pub fn offset(&self) -> u64 {
         match self {
-            ReadProblem::Truncated { offset, .. } | ReadProblem::Corrupt { offset, .. } => *offset,
+            ReadProblem::Truncated { offset, .. }
+            | ReadProblem::Corrupt { offset, .. }
+            | ReadProblem::InBlock { offset, .. } => *offset,
+        }
+    }
+
+    /// For a problem inside a zstd block, the offset of the damaged frame in the
+    /// decompressed block.
+    pub fn offset_in_block(&self) -> Option<u64> {
+        match self {
+            ReadProblem::InBlock {
+                offset_in_block, ..
+            } => Some(*offset_in_block),
+            _ => None,
         }
     }
 
@@ -53,7 +87,8 @@ impl ReadProblem {
     pub fn whole_records(&self) -> u64 {
         match self {
             ReadProblem::Truncated { whole_records, .. }
-            | ReadProblem::Corrupt { whole_records, .. } => *whole_records,
+            | ReadProblem::Corrupt { whole_records, .. }
+            | ReadProblem::InBlock { whole_records, .. } => *whole_records,
         }
     }
 }
@@ -67,32 +102,39 @@ pub enum ImplausibleGap {
     /// The gap ends at or after the `seq` of its channel's next record: the writer puts a
     /// gap just before the record whose `seq` revealed it, so the gap ends before it.
     #[error(
-        "implausible gap record at byte offset {offset}: channel {} samples {} to {} lost, \
-         but the channel's next record (at byte offset {next_offset}) has seq {next_seq}, \
-         and a gap ends before the record after it; not counted",
-        gap.channel, gap.from_seq, gap.to_seq
+        "implausible gap record at {}: channel {} samples {} to {} lost, but the channel's \
+         next record (at {}) has seq {next_seq}, and a gap ends before the record after it; \
+         not counted",
+        place(*offset, *in_block), gap.channel, gap.from_seq, gap.to_seq,
+        place(*next_offset, *next_in_block)
     )]
     PastNextRecord {
-        /// Byte offset of the gap frame in the file.
+        /// Byte offset of the gap frame in the file (of its zstd block, if in one).
         offset: u64,
+        /// Byte offset of the gap frame in its decompressed zstd block, if in one.
+        in_block: Option<u64>,
         /// The gap as recorded.
         gap: GapRecord,
-        /// Byte offset of the channel's next record.
+        /// Byte offset of the channel's next record (of its zstd block, if in one).
         next_offset: u64,
+        /// Byte offset of that record in its decompressed zstd block, if in one.
+        next_in_block: Option<u64>,
         /// That record's `seq`.
         next_seq: u64,
     },
     /// The gap reaches a `seq` its channel cannot have reached by the end of the run:
     /// more samples than the run could have had.
     #[error(
-        "implausible gap record at byte offset {offset}: channel {} samples {} to {} ({} \
-         samples) lost, more than the run could have had: by the end of the run its \
-         channel can have reached seq {most} at most; not counted",
-        gap.channel, gap.from_seq, gap.to_seq, gap.lost()
+        "implausible gap record at {}: channel {} samples {} to {} ({} samples) lost, more \
+         than the run could have had: by the end of the run its channel can have reached \
+         seq {most} at most; not counted",
+        place(*offset, *in_block), gap.channel, gap.from_seq, gap.to_seq, gap.lost()
     )]
     BeyondRun {
-        /// Byte offset of the gap frame in the file.
+        /// Byte offset of the gap frame in the file (of its zstd block, if in one).
         offset: u64,
+        /// Byte offset of the gap frame in its decompressed zstd block, if in one.
+        in_block: Option<u64>,
         /// The gap as recorded.
         gap: GapRecord,
         /// The largest `seq` the channel can have reached by the end of the run.
@@ -135,13 +177,29 @@ pub enum RunFileError {
     },
     /// The preamble declares a format version this build does not read.
     #[error(
-        "run-file format version {found} is not supported (this build reads version {supported})"
+        "run-file format version {found} is not supported (this build reads versions 1 to \
+         {supported})"
     )]
     Version {
         /// The version in the file.
         found: u32,
-        /// The version this build reads and writes, `FORMAT_VERSION`.
+        /// The newest version this build reads, `FORMAT_VERSION_BLOCKS`.
         supported: u32,
+    },
+    /// A zstd level outside `ZSTD_LEVELS`.
+    #[error("zstd level {level} is not supported: 1 <= level <= 19")]
+    Level {
+        /// The level given.
+        level: i32,
+    },
+    /// zstd failed to set up or to compress (e.g. out of memory).
+    #[error("zstd failed: {0}")]
+    Compress(#[source] std::io::Error),
+    /// A run of frames too long for one block (more than `u32::MAX` bytes).
+    #[error("{len} bytes of frames do not fit one block (at most 4294967295)")]
+    BlockTooLong {
+        /// Bytes given.
+        len: u64,
     },
     /// The file ends inside the preamble (or the header length is damaged and points
     /// beyond the end of the file).
@@ -204,6 +262,14 @@ pub enum RunFileError {
     /// written (the file stays readable to its last whole record).
     #[error("an earlier write to this run file failed; nothing more is written to it")]
     Failed,
+}
+
+/// `byte offset 1234`, or `byte offset 56 of the zstd block at byte offset 1234`.
+fn place(offset: u64, in_block: Option<u64>) -> String {
+    match in_block {
+        Some(inner) => format!("byte offset {inner} of the zstd block at byte offset {offset}"),
+        None => format!("byte offset {offset}"),
+    }
 }
 
 /// `[0x43, 0x52]` as `43 52`.

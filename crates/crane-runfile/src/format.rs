@@ -7,20 +7,57 @@ use crate::gap::GapRecord;
 
 /// The first 8 bytes of every run file.
 pub const MAGIC: [u8; 8] = *b"CRANERUN";
-/// The format version this crate writes and reads.
-pub const FORMAT_VERSION: u32 = 1;
+/// The format version of uncompressed files: plain frames only (`Compression::None`).
+pub const FORMAT_VERSION_PLAIN: u32 = 1;
+/// The format version of compressed files: plain frames and zstd blocks of frames
+/// (`Compression::Zstd`). The newest version; this crate reads both.
+pub const FORMAT_VERSION_BLOCKS: u32 = 2;
 /// Frame channel ids at or above this are the format's own records.
 pub const RESERVED_CHANNELS: u16 = 0xFFF0;
 /// Channel of the gap records: payload a `GapRecord`, fixed `GAP_RECORD_LEN` (24) bytes.
 pub const GAP_CHANNEL: u16 = 0xFFF0;
 /// Channel of the end record: payload the `Footer` as JSON (variable length).
 pub const END_CHANNEL: u16 = 0xFFF1;
+/// Channel of a zstd block (format version 2): payload a u32 `L_raw`, then one zstd
+/// frame that decompresses to `L_raw` bytes of ordinary frames, each with its own CRC.
+pub const BLOCK_CHANNEL: u16 = 0xFFF2;
+/// Bytes of a block's payload before its zstd frame: the decompressed length, u32.
+pub const BLOCK_PREFIX_LEN: usize = 4;
 /// The first 4 bytes of every frame (`FCRM` in the file, little-endian).
 pub const FRAME_SYNC: u32 = 0x4D52_4346;
 /// Bytes of a frame besides its payload: sync, channel, reserved, length, checksum.
 pub const FRAME_OVERHEAD: usize = 16;
 /// Bytes of the preamble besides the header JSON: magic, version, length, checksum.
 pub const PREAMBLE_FIXED_LEN: usize = 20;
+
+/// How the frames of a file are stored; the header says which, and the format version
+/// follows from it ([`Compression::format_version`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Compression {
+    /// Plain frames only: format version 1 (the header has no `compression` field).
+    #[default]
+    None,
+    /// Records in zstd blocks ([`BLOCK_CHANNEL`]), plain frames allowed beside them:
+    /// format version 2.
+    Zstd,
+}
+
+impl Compression {
+    /// The format version of files stored this way.
+    pub const fn format_version(self) -> u32 {
+        match self {
+            Compression::None => FORMAT_VERSION_PLAIN,
+            Compression::Zstd => FORMAT_VERSION_BLOCKS,
+        }
+    }
+
+    /// Whether this is `Compression::None` (the header then omits the field, so an
+    /// uncompressed file stays byte for byte a version-1 file).
+    pub fn is_none(&self) -> bool {
+        *self == Compression::None
+    }
+}
 
 /// One channel declared in the header.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
@@ -38,8 +75,12 @@ pub struct ChannelInfo {
 /// The header: what the run was, and the channels it recorded.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Header {
-    /// Must be `FORMAT_VERSION`, the same as in the preamble.
+    /// `compression.format_version()`: 1 for plain files, 2 for compressed ones; the
+    /// same as in the preamble.
     pub format_version: u32,
+    /// How the frames are stored; absent in the JSON of a version-1 file.
+    #[serde(default, skip_serializing_if = "Compression::is_none")]
+    pub compression: Compression,
     /// Identifier of the run (the logger's choice, e.g. a timestamp).
     pub run_id: String,
     /// Wall-clock start of the run, nanoseconds since the Unix epoch.
@@ -61,8 +102,9 @@ pub struct Header {
 }
 
 impl Header {
-    /// Checks what the reader relies on: `format_version` is `FORMAT_VERSION`, and the
-    /// channels have distinct ids below `RESERVED_CHANNELS` and distinct non-empty names.
+    /// Checks what the reader relies on: `format_version` is
+    /// `compression.format_version()`, and the channels have distinct ids below
+    /// `RESERVED_CHANNELS` and distinct non-empty names.
     pub fn validate(&self) -> Result<(), RunFileError> {
         self.problem()
             .map_or(Ok(()), |what| Err(RunFileError::InvalidHeader { what }))
@@ -70,10 +112,11 @@ impl Header {
 
     /// The first thing wrong with the header, if any.
     pub(crate) fn problem(&self) -> Option<String> {
-        if self.format_version != FORMAT_VERSION {
+        let expected = self.compression.format_version();
+        if self.format_version != expected {
             return Some(format!(
-                "format_version is {}, expected {FORMAT_VERSION}",
-                self.format_version
+                "format_version is {}, expected {expected} for compression {:?}",
+                self.format_version, self.compression
             ));
         }
         for (i, c) in self.channels.iter().enumerate() {
@@ -151,14 +194,15 @@ pub fn encode_frame(buf: &mut Vec<u8>, channel: u16, payload: &[u8]) {
 
 /// The preamble (magic, version, header length, header JSON, header CRC) for `header`.
 ///
-/// The version written is `FORMAT_VERSION`; the header is written as given (`Writer::new`
-/// checks it with `Header::validate` first; a header that fails it is refused by `read`).
+/// The version written is the header's `format_version`; the header is written as given
+/// (`Writer::new` checks it with `Header::validate` first; a header that fails it is
+/// refused by `read`).
 pub fn encode_preamble(header: &Header) -> Vec<u8> {
     let json = serde_json::to_vec(header).expect("a Header always serializes to JSON");
     let len = u32::try_from(json.len()).expect("a run-file header is at most u32::MAX bytes");
     let mut out = Vec::with_capacity(PREAMBLE_FIXED_LEN + json.len());
     out.extend_from_slice(&MAGIC);
-    out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+    out.extend_from_slice(&header.format_version.to_le_bytes());
     out.extend_from_slice(&len.to_le_bytes());
     out.extend_from_slice(&json);
     out.extend_from_slice(&crc32fast::hash(&json).to_le_bytes());

@@ -32,10 +32,11 @@
 //! numbers, sets those apart as damage ([`ImplausibleGap`]).
 //!
 //! ```
-//! use crane_runfile::{ChannelInfo, Footer, GapRecord, Header, Writer, FORMAT_VERSION};
+//! use crane_runfile::{ChannelInfo, Compression, Footer, GapRecord, Header, Writer};
 //!
 //! let header = Header {
-//!     format_version: FORMAT_VERSION,
+//!     format_version: Compression::Zstd.format_version(),
+//!     compression: Compression::Zstd,
 //!     run_id: "2024-05-01T10-00-00-sim".into(),
 //!     start_unix_ns: 1_714_557_600_000_000_000,
 //!     start_monotonic_ns: 12_345,
@@ -67,18 +68,21 @@
 //! # Ok::<(), crane_runfile::RunFileError>(())
 //! ```
 
+mod block;
 mod error;
 mod format;
 mod gap;
 mod read;
 mod write;
 
+pub use block::{BlockDecoder, BlockEncoder, ZSTD_LEVELS};
 pub use error::{ImplausibleGap, ReadProblem, RunFileError};
 pub use format::{
-    ChannelInfo, END_CHANNEL, FORMAT_VERSION, FRAME_OVERHEAD, FRAME_SYNC, Footer, GAP_CHANNEL,
-    Header, MAGIC, PREAMBLE_FIXED_LEN, RESERVED_CHANNELS, encode_footer, encode_frame, encode_gap,
+    BLOCK_CHANNEL, BLOCK_PREFIX_LEN, ChannelInfo, Compression, END_CHANNEL, FORMAT_VERSION_BLOCKS,
+    FORMAT_VERSION_PLAIN, FRAME_OVERHEAD, FRAME_SYNC, Footer, GAP_CHANNEL, Header, MAGIC,
+    PREAMBLE_FIXED_LEN, RESERVED_CHANNELS, encode_footer, encode_frame, encode_gap,
     encode_preamble, frame_len,
 };
 pub use gap::{GAP_RECORD_LEN, GapRecord};
 pub use read::{Frame, Frames, Gap, GapBounds, Record, RunFile, Sequenced, read, read_preamble};
-pub use write::Writer;
+pub use write::{DEFAULT_ZSTD_LEVEL, WRITER_BLOCK_LEN, Writer};

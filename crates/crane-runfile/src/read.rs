@@ -2,10 +2,12 @@
 
 use std::collections::BTreeMap;
 
+use crate::block::BlockDecoder;
 use crate::error::{ImplausibleGap, ReadProblem, RunFileError};
 use crate::format::{
-    ChannelInfo, END_CHANNEL, FORMAT_VERSION, FRAME_OVERHEAD, FRAME_SYNC, Footer, GAP_CHANNEL,
-    Header, MAGIC, PREAMBLE_FIXED_LEN, RESERVED_CHANNELS,
+    BLOCK_CHANNEL, BLOCK_PREFIX_LEN, ChannelInfo, Compression, END_CHANNEL, FORMAT_VERSION_BLOCKS,
+    FORMAT_VERSION_PLAIN, FRAME_OVERHEAD, FRAME_SYNC, Footer, GAP_CHANNEL, Header, MAGIC,
+    PREAMBLE_FIXED_LEN, RESERVED_CHANNELS,
 };
 use crate::gap::{GAP_RECORD_LEN, GapRecord};
 
@@ -14,19 +16,41 @@ use crate::gap::{GAP_RECORD_LEN, GapRecord};
 pub struct Record {
     /// The channel id, declared in the header.
     pub channel: u16,
-    /// Byte offset of its frame in the file.
+    /// Byte offset of its frame in the file; for a record in a zstd block, of the
+    /// block's frame.
     pub offset: u64,
+    /// For a record in a zstd block, the byte offset of its frame in the decompressed
+    /// block.
+    pub in_block: Option<u64>,
     /// The payload, the channel's record size in bytes.
     pub payload: Vec<u8>,
+}
+
+impl Record {
+    /// Its place in the file, ordered as the frames are.
+    fn place(&self) -> (u64, Option<u64>) {
+        (self.offset, self.in_block)
+    }
 }
 
 /// One gap record read back, with its place in the file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Gap {
-    /// Byte offset of its frame in the file.
+    /// Byte offset of its frame in the file; for a gap record in a zstd block, of the
+    /// block's frame.
     pub offset: u64,
+    /// For a gap record in a zstd block, the byte offset of its frame in the
+    /// decompressed block.
+    pub in_block: Option<u64>,
     /// The lost samples.
     pub record: GapRecord,
+}
+
+impl Gap {
+    /// Its place in the file, ordered as the frames are.
+    fn place(&self) -> (u64, Option<u64>) {
+        (self.offset, self.in_block)
+    }
 }
 
 /// A record's place in its channel's numbering, for checking gap records
@@ -143,20 +167,21 @@ impl RunFile {
         let mut last: BTreeMap<u16, Sequenced> = BTreeMap::new();
         let mut records = self.records.iter().peekable();
         for g in &self.gaps {
-            while let Some(r) = records.next_if(|r| r.offset < g.offset) {
+            while let Some(r) = records.next_if(|r| r.place() < g.place()) {
                 if let Some(s) = (bounds.seq_of)(r) {
                     last.insert(r.channel, s);
                 }
             }
             before.push(last.get(&g.record.channel).copied());
         }
-        let mut after: Vec<Option<(u64, Sequenced)>> = vec![None; self.gaps.len()];
-        let mut next: BTreeMap<u16, (u64, Sequenced)> = BTreeMap::new();
+        type Place = (u64, Option<u64>);
+        let mut after: Vec<Option<(Place, Sequenced)>> = vec![None; self.gaps.len()];
+        let mut next: BTreeMap<u16, (Place, Sequenced)> = BTreeMap::new();
         let mut records = self.records.iter().rev().peekable();
         for (i, g) in self.gaps.iter().enumerate().rev() {
-            while let Some(r) = records.next_if(|r| r.offset > g.offset) {
+            while let Some(r) = records.next_if(|r| r.place() > g.place()) {
                 if let Some(s) = (bounds.seq_of)(r) {
-                    next.insert(r.channel, (r.offset, s));
+                    next.insert(r.channel, (r.place(), s));
                 }
             }
             after[i] = next.get(&g.record.channel).copied();
@@ -165,11 +190,13 @@ impl RunFile {
         let mut moved = 0;
         for ((g, before), after) in self.gaps.drain(..).zip(before).zip(after) {
             let damage = match after {
-                Some((next_offset, n)) if g.record.to_seq >= n.seq => {
+                Some(((next_offset, next_in_block), n)) if g.record.to_seq >= n.seq => {
                     Some(ImplausibleGap::PastNextRecord {
                         offset: g.offset,
+                        in_block: g.in_block,
                         gap: g.record,
                         next_offset,
+                        next_in_block,
                         next_seq: n.seq,
                     })
                 }
@@ -185,6 +212,7 @@ impl RunFile {
                     };
                     (g.record.to_seq > most).then_some(ImplausibleGap::BeyondRun {
                         offset: g.offset,
+                        in_block: g.in_block,
                         gap: g.record,
                         most,
                     })
@@ -224,10 +252,10 @@ pub fn read_preamble(bytes: &[u8]) -> Result<(Header, usize), RunFileError> {
         return Err(short(PREAMBLE_FIXED_LEN));
     }
     let version = u32_at(bytes, 8);
-    if version != FORMAT_VERSION {
+    if !(FORMAT_VERSION_PLAIN..=FORMAT_VERSION_BLOCKS).contains(&version) {
         return Err(RunFileError::Version {
             found: version,
-            supported: FORMAT_VERSION,
+            supported: FORMAT_VERSION_BLOCKS,
         });
     }
     if bytes.len() < 16 {
@@ -259,6 +287,15 @@ pub fn read_preamble(bytes: &[u8]) -> Result<(Header, usize), RunFileError> {
     if let Some(what) = header.problem() {
         return Err(RunFileError::Header { offset: 16, what });
     }
+    if header.format_version != version {
+        return Err(RunFileError::Header {
+            offset: 16,
+            what: format!(
+                "header format_version is {}, the preamble says {version}",
+                header.format_version
+            ),
+        });
+    }
     Ok((header, end))
 }
 
@@ -288,12 +325,21 @@ pub enum Frame<'a> {
         /// The footer.
         footer: Footer,
     },
+    /// A zstd block (format version 2): [`BlockDecoder::decode`] gives its frames, and
+    /// [`Frames::in_block`] walks them.
+    Block {
+        /// Byte offset of the frame in the file.
+        offset: u64,
+        /// The payload: the u32 decompressed length, then the zstd frame.
+        payload: &'a [u8],
+    },
 }
 
 /// The streaming frame reader: yields the frames in file order, each checked.
 ///
 /// After the first problem (yielded as `Err`) it yields nothing more. A file cut exactly
-/// at a frame boundary ends without a problem (and without an `End` frame).
+/// at a frame boundary ends without a problem (and without an `End` frame). A zstd
+/// block is yielded whole, as `Frame::Block`; [`read`] shows how to walk its frames.
 #[derive(Debug, Clone)]
 pub struct Frames<'a> {
     bytes: &'a [u8],
@@ -303,6 +349,10 @@ pub struct Frames<'a> {
     whole_records: u64,
     ended: bool,
     done: bool,
+    /// Whether zstd blocks may come (a version-2 file, not inside a block).
+    blocks: bool,
+    /// Inside a block: the block's byte offset in the file.
+    block: Option<u64>,
 }
 
 impl<'a> Frames<'a> {
@@ -322,7 +372,35 @@ impl<'a> Frames<'a> {
             whole_records: 0,
             ended: false,
             done: false,
+            blocks: header.compression == Compression::Zstd,
+            block: None,
         }
+    }
+
+    /// A reader of the frames of a zstd block: `raw` its decompressed bytes
+    /// ([`BlockDecoder::decode`]), `offset` the block's byte offset in the file, and
+    /// `whole_records` the channel records before it (they count on from there). Its
+    /// frames' offsets are offsets in `raw`; its problems are `ReadProblem::InBlock`,
+    /// and a frame cut short in it is one (the writer compresses whole frames).
+    pub fn in_block(raw: &'a [u8], header: &Header, offset: u64, whole_records: u64) -> Self {
+        Frames {
+            whole_records,
+            blocks: false,
+            block: Some(offset),
+            ..Frames::new(raw, 0, header)
+        }
+    }
+
+    /// Whether the end record has been yielded.
+    pub fn ended(&self) -> bool {
+        self.ended
+    }
+
+    /// Takes on what a block's reader read: its records count on, and an end record in
+    /// it ends this reader's frames too.
+    fn absorb(&mut self, inner: &Frames<'_>) {
+        self.whole_records = inner.whole_records;
+        self.ended |= inner.ended;
     }
 
     /// Byte offset of the next frame (after the last one yielded).
@@ -343,10 +421,18 @@ impl<'a> Frames<'a> {
     }
 
     fn corrupt(&self, what: String) -> ReadProblem {
-        ReadProblem::Corrupt {
-            offset: self.pos as u64,
-            what,
-            whole_records: self.whole_records,
+        match self.block {
+            Some(offset) => ReadProblem::InBlock {
+                offset,
+                offset_in_block: self.pos as u64,
+                what,
+                whole_records: self.whole_records,
+            },
+            None => ReadProblem::Corrupt {
+                offset: self.pos as u64,
+                what,
+                whole_records: self.whole_records,
+            },
         }
     }
 
@@ -376,10 +462,18 @@ impl<'a> Frames<'a> {
             required = match channel {
                 GAP_CHANNEL => Some(GAP_RECORD_LEN as u32),
                 END_CHANNEL => None,
+                BLOCK_CHANNEL if self.blocks => None,
+                BLOCK_CHANNEL if self.block.is_some() => {
+                    return Err(self.corrupt(
+                        "a zstd block inside a zstd block (blocks hold plain frames only)"
+                            .to_string(),
+                    ));
+                }
                 c if c >= RESERVED_CHANNELS => {
                     return Err(self.corrupt(format!(
                         "unknown channel {c} ({c:#06x}): reserved, but not defined in format \
-                         version {FORMAT_VERSION}"
+                         version {FORMAT_VERSION_PLAIN} (zstd blocks, {BLOCK_CHANNEL:#06x}, \
+                         are version {FORMAT_VERSION_BLOCKS})"
                     )));
                 }
                 c => match self.size_of(c) {
@@ -410,6 +504,12 @@ impl<'a> Frames<'a> {
                 )));
             }
             needed += u64::from(len);
+        }
+        if (available as u64) < needed && self.block.is_some() {
+            return Err(self.corrupt(format!(
+                "the block's frames end inside a frame: {needed} bytes needed from there, \
+                 {available} present"
+            )));
         }
         if (available as u64) < needed {
             return Err(ReadProblem::Truncated {
@@ -446,6 +546,15 @@ impl<'a> Frames<'a> {
                     .map_err(|e| self.corrupt(format!("end record: footer JSON invalid: {e}")))?;
                 Frame::End { offset, footer }
             }
+            BLOCK_CHANNEL => {
+                if payload.len() < BLOCK_PREFIX_LEN {
+                    return Err(self.corrupt(format!(
+                        "zstd block of {} bytes, shorter than its {BLOCK_PREFIX_LEN}-byte length",
+                        payload.len()
+                    )));
+                }
+                Frame::Block { offset, payload }
+            }
             channel => Frame::Record {
                 channel,
                 offset,
@@ -469,7 +578,7 @@ impl<'a> Iterator for Frames<'a> {
                 match frame {
                     Frame::Record { .. } => self.whole_records += 1,
                     Frame::End { .. } => self.ended = true,
-                    Frame::Gap { .. } => {}
+                    Frame::Gap { .. } | Frame::Block { .. } => {}
                 }
                 Some(Ok(frame))
             }
@@ -481,12 +590,13 @@ impl<'a> Iterator for Frames<'a> {
     }
 }
 
-/// Read a whole file from its bytes.
+/// Read a whole file from its bytes, plain (version 1) or compressed (version 2).
 ///
 /// `Err` only if the preamble itself is unusable (bad magic, unsupported version, header
 /// length beyond the file, header checksum mismatch, header JSON invalid); anything wrong
 /// after the header is reported in `RunFile::problem`, with every whole record before it
-/// kept.
+/// kept: for damage inside a zstd block, the records of the block before the damaged
+/// frame too.
 pub fn read(bytes: &[u8]) -> Result<RunFile, RunFileError> {
     let (header, start) = read_preamble(bytes)?;
     let mut run = RunFile {
@@ -497,26 +607,86 @@ pub fn read(bytes: &[u8]) -> Result<RunFile, RunFileError> {
         problem: None,
         header,
     };
-    for frame in Frames::new(bytes, start, &run.header) {
+    let mut decoder: Option<BlockDecoder> = None;
+    let mut frames = Frames::new(bytes, start, &run.header);
+    while let Some(frame) = frames.next() {
+        let block = match frame {
+            Ok(Frame::Block { offset, payload }) => (offset, payload),
+            Ok(frame) => {
+                run.take(frame, None);
+                continue;
+            }
+            Err(problem) => {
+                run.problem = Some(problem);
+                break;
+            }
+        };
+        let (offset, payload) = block;
+        let decoder = match &mut decoder {
+            Some(d) => d,
+            None => decoder.insert(BlockDecoder::new()?),
+        };
+        let raw = match decoder.decode(payload) {
+            Ok(raw) => raw,
+            Err(what) => {
+                run.problem = Some(ReadProblem::Corrupt {
+                    offset,
+                    what,
+                    whole_records: frames.whole_records(),
+                });
+                break;
+            }
+        };
+        let mut inner = Frames::in_block(raw, &run.header, offset, frames.whole_records());
+        for frame in inner.by_ref() {
+            match frame {
+                Ok(frame) => run.take(frame, Some(offset)),
+                Err(problem) => run.problem = Some(problem),
+            }
+        }
+        if run.problem.is_some() {
+            break;
+        }
+        frames.absorb(&inner);
+    }
+    Ok(run)
+}
+
+impl RunFile {
+    /// Keeps a frame read: `block` is the file offset of the zstd block it is in, if it
+    /// is (its offset is then the one in the block).
+    fn take(&mut self, frame: Frame<'_>, block: Option<u64>) {
+        let place = |offset: u64| match block {
+            Some(b) => (b, Some(offset)),
+            None => (offset, None),
+        };
         match frame {
-            Ok(Frame::Record {
+            Frame::Record {
                 channel,
                 offset,
                 payload,
-            }) => run.records.push(Record {
-                channel,
-                offset,
-                payload: payload.to_vec(),
-            }),
-            Ok(Frame::Gap { offset, gap }) => run.gaps.push(Gap {
-                offset,
-                record: gap,
-            }),
-            Ok(Frame::End { footer, .. }) => run.footer = Some(footer),
-            Err(problem) => run.problem = Some(problem),
+            } => {
+                let (offset, in_block) = place(offset);
+                self.records.push(Record {
+                    channel,
+                    offset,
+                    in_block,
+                    payload: payload.to_vec(),
+                });
+            }
+            Frame::Gap { offset, gap } => {
+                let (offset, in_block) = place(offset);
+                self.gaps.push(Gap {
+                    offset,
+                    in_block,
+                    record: gap,
+                });
+            }
+            Frame::End { footer, .. } => self.footer = Some(footer),
+            // Blocks are walked by `read`, and never hold blocks.
+            Frame::Block { .. } => {}
         }
     }
-    Ok(run)
 }
 
 fn u16_at(b: &[u8], at: usize) -> u16 {

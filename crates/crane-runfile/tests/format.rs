@@ -1,7 +1,7 @@
 //! Round trip, truncation, corruption and writer checks of the run-file format.
 
 use crane_runfile::{
-    ChannelInfo, END_CHANNEL, FORMAT_VERSION, FRAME_SYNC, Footer, GAP_CHANNEL, Gap, GapRecord,
+    ChannelInfo, Compression, END_CHANNEL, FORMAT_VERSION_PLAIN, FRAME_SYNC, Footer, GAP_CHANNEL, Gap, GapRecord,
     Header, MAGIC, ReadProblem, Record, RunFileError, Writer, encode_footer, encode_frame,
     encode_gap, encode_preamble, frame_len, read,
 };
@@ -9,7 +9,8 @@ use proptest::prelude::*;
 
 fn header(sizes: &[u32]) -> Header {
     Header {
-        format_version: FORMAT_VERSION,
+        format_version: FORMAT_VERSION_PLAIN,
+        compression: Compression::None,
         run_id: "2024-05-01T10-00-00-test".into(),
         start_unix_ns: 1_714_557_600_123_456_789,
         start_monotonic_ns: 987_654_321,
@@ -63,6 +64,7 @@ fn build(header: &Header, items: &[Item]) -> Built {
                 records.push(Record {
                     channel: *ch,
                     offset: at as u64,
+                    in_block: None,
                     payload: payload.clone(),
                 });
             }
@@ -70,6 +72,7 @@ fn build(header: &Header, items: &[Item]) -> Built {
                 encode_gap(&mut bytes, g);
                 gaps.push(Gap {
                     offset: at as u64,
+                    in_block: None,
                     record: *g,
                 });
             }
@@ -170,7 +173,7 @@ fn layout_is_as_documented() {
     assert_eq!(b[..8], MAGIC);
     assert_eq!(
         u32::from_le_bytes(b[8..12].try_into().unwrap()),
-        FORMAT_VERSION
+        FORMAT_VERSION_PLAIN
     );
     let hl = u32::from_le_bytes(b[12..16].try_into().unwrap()) as usize;
     assert_eq!(built.preamble_len, 20 + hl);
@@ -394,14 +397,23 @@ fn preamble_errors() {
     assert!(matches!(read(b""), Err(RunFileError::ShortPreamble { .. })));
 
     let mut b = built.bytes.clone();
-    b[8] = 2;
+    b[8] = 3;
     assert!(matches!(
         read(&b),
         Err(RunFileError::Version {
-            found: 2,
-            supported: 1
+            found: 3,
+            supported: 2
         })
     ));
+    // Version 2 in the preamble, a version-1 header.
+    let mut b = built.bytes.clone();
+    b[8] = 2;
+    let e = read(&b).unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("header format_version is 1, the preamble says 2"),
+        "{e}"
+    );
 
     let mut b = built.bytes.clone();
     b[15] = 0x7F; // header length far beyond the file

@@ -2,7 +2,7 @@
 //! apart as damage by `RunFile::check_gaps` (docs/run-file.md, "Implausible gap records").
 
 use crane_runfile::{
-    ChannelInfo, FORMAT_VERSION, GapBounds, GapRecord, Header, ImplausibleGap, Record, RunFile,
+    ChannelInfo, Compression, FORMAT_VERSION_PLAIN, GapBounds, GapRecord, Header, ImplausibleGap, Record, RunFile,
     Sequenced, Writer, read,
 };
 
@@ -13,7 +13,8 @@ const OTHER: u16 = 2;
 
 fn header() -> Header {
     Header {
-        format_version: FORMAT_VERSION,
+        format_version: FORMAT_VERSION_PLAIN,
+        compression: Compression::None,
         run_id: "gaps".into(),
         start_unix_ns: 0,
         start_monotonic_ns: 0,
@@ -107,8 +108,10 @@ fn a_gap_of_every_seq_before_a_record_is_damage_not_lost_samples() {
         [
             d @ ImplausibleGap::PastNextRecord {
                 offset,
+                in_block: None,
                 gap,
                 next_offset,
+                next_in_block: None,
                 next_seq: 2,
             },
         ] => {
