@@ -121,6 +121,71 @@ fn a_lockstep_minute_is_logged_whole_and_replays_bit_for_bit() {
     let _ = std::fs::remove_file(lqr);
 }
 
+/// The logger compresses by default: the file is format version 2, every record is in
+/// a zstd block, the blocks decode to what it received, and the file is less than half
+/// the frames' size; with `logger.compression = "none"` it writes plain frames, a
+/// version-1 file that `report` reads the same.
+#[test]
+fn the_logger_writes_zstd_blocks_by_default_and_plain_frames_with_none() {
+    let _one = one_rig_at_a_time();
+    let (run, file, dir) = lockstep_run("zstd", "2");
+    let log = &run["logger"];
+    let bytes = std::fs::read(&file).unwrap();
+    let packed = crane_runfile::read(&bytes).unwrap();
+    assert!(packed.is_closed(), "{:?}", packed.problem);
+    assert_eq!(packed.header.compression, crane_runfile::Compression::Zstd);
+    assert_eq!(u32::from_le_bytes(bytes[8..12].try_into().unwrap()), 2);
+    assert!(packed.records.iter().all(|r| r.in_block.is_some()));
+    let sensors = packed.channel(crane_node::record::channel::SENSOR).count() as u64;
+    assert_eq!(sensors, log["records"]["sensor"].as_u64().unwrap(), "{log}");
+    let (on_disk, frames) = (
+        log["bytes"].as_u64().unwrap(),
+        log["frame_bytes"].as_u64().unwrap(),
+    );
+    assert!(on_disk * 2 < frames, "{on_disk} bytes for {frames} of frames");
+
+    let plain_dir = run_dir("zstd-none");
+    let config = tmp("zstd-none.toml");
+    std::fs::write(&config, "[logger]\ncompression = \"none\"\n").unwrap();
+    let p = prefix("zstd-none");
+    ok(&cranectl(&[
+        "run",
+        "--mode",
+        "lockstep",
+        "--config",
+        config.to_str().unwrap(),
+        "--prefix",
+        &p,
+        "--duration",
+        "2",
+        "--log-dir",
+        plain_dir.to_str().unwrap(),
+        "--json",
+    ]));
+    let plain_file = only_file(&plain_dir);
+    let plain_bytes = std::fs::read(&plain_file).unwrap();
+    assert_eq!(u32::from_le_bytes(plain_bytes[8..12].try_into().unwrap()), 1);
+    let plain = crane_runfile::read(&plain_bytes).unwrap();
+    assert!(plain.is_closed() && plain.records.iter().all(|r| r.in_block.is_none()));
+    // Lockstep is deterministic: the same trajectory either way.
+    let xs = |r: &crane_runfile::RunFile| -> Vec<f64> {
+        r.channel(crane_node::record::channel::SENSOR)
+            .map(|r| crane_node::record::decode::<crane_ipc::SensorSample>(&r.payload).unwrap().x_m)
+            .collect()
+    };
+    assert_eq!(xs(&plain), xs(&packed));
+    for f in [&file, &plain_file] {
+        let report: Value =
+            serde_json::from_str(&ok(&cranectl(&["report", f.to_str().unwrap(), "--json"])))
+                .unwrap();
+        assert_eq!(report["closed"], true, "{report}");
+        assert_eq!(report["final_position_error_m"], run["final_position_error_m"]);
+    }
+    let _ = std::fs::remove_dir_all(dir);
+    let _ = std::fs::remove_dir_all(plain_dir);
+    let _ = std::fs::remove_file(config);
+}
+
 /// A damaged file: a flipped byte and a cut tail are reported with their byte offset,
 /// and everything before them is still read; a damaged header is refused, naming it.
 #[test]

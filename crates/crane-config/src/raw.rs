@@ -58,6 +58,8 @@ pub struct RawLogger {
     pub dir: String,
     pub flush_interval_ms: i64,
     pub min_free_mib: i64,
+    pub compression: String,
+    pub compression_level: i64,
 }
 
 /// Rigid-body parameters of a crane (the plant, or the controller's model of it).

@@ -71,6 +71,10 @@ fn the_default_is_valid_and_is_the_papers_rig() {
     assert_eq!(c.control.kind, ControllerKind::PlannedTracking);
     assert_eq!(c.control.period_s, 0.001);
     assert!(c.control.build(&c.source_name).is_ok());
+    assert_eq!(c.logger.compression, crane_runfile::Compression::Zstd);
+    assert_eq!(c.logger.compression_level, 3);
+    let plain = Config::from_toml_str("[logger]\ncompression = \"none\"\n", "plain.toml").unwrap();
+    assert_eq!(plain.logger.compression, crane_runfile::Compression::None);
 }
 
 #[test]
@@ -288,6 +292,14 @@ fn whole_number_and_choice_fields_are_checked() {
         (
             "[supervisor]\neq15 = \"maybe\"",
             "supervisor.eq15 = \"maybe\" is not allowed: \"off\", \"warn\" or \"trip\"",
+        ),
+        (
+            "[logger]\ncompression = \"gzip\"",
+            "logger.compression = \"gzip\" is not allowed: \"zstd\" or \"none\"",
+        ),
+        (
+            "[logger]\ncompression_level = 22",
+            "logger.compression_level = 22 is not allowed: 1 <= value <= 19",
         ),
         (
             "[runtime]\nverdict_staleness_ticks = 0",

@@ -21,6 +21,12 @@
 //! reason) and writes nothing more; when a write fails it cuts the file back to its last
 //! whole batch and tries the end record. Either way it keeps draining so it can report
 //! how many records it dropped, per channel. On exit (stop request, SIGINT, SIGTERM) it
+//! writes what it holds and the end record, and syncs.
+//!
+//! With `logger.compression = "zstd"` (the default) each batch is written as one zstd
+//! block of its frames (format version 2), with a compressor and a buffer made once:
+//! the blocks are independent, so a killed logger still loses one drain period at most
+//! and the file reads to its last whole block.
 
 use crate::error::NodeError;
 use crate::record::{self, channel};
@@ -29,6 +35,7 @@ use crate::status::Counters;
 use batch::{Log, Subs};
 use crane_config::Config;
 use crane_ipc::{ProcessKind, RequestSample, Rig};
+use crane_runfile::{BlockEncoder, Compression};
 use crane_tick::{Shutdown, TimingStats, monotonic_ns, sleep_until_ns};
 use sink::{Sink, Stop, Syncer};
 use std::fs::File;
@@ -175,12 +182,21 @@ impl<'a> LoggerTask<'a> {
         out.write_all(&preamble)
             .map_err(|e| io_error("cannot write", path, e))?;
         let syncer = Syncer::start(&out).map_err(|e| io_error("cannot start syncing", path, e))?;
+        // Each batch one zstd block, so that a killed logger still loses one drain
+        // period at most (docs/run-file.md, "Size on disk").
+        let blocks = match config.logger.compression {
+            Compression::None => None,
+            Compression::Zstd => Some(
+                BlockEncoder::new(config.logger.compression_level, batch::BATCH_CAPACITY)
+                    .map_err(|e| NodeError::Io(format!("{}: {e}", path.display())))?,
+            ),
+        };
         // Every drain's batch is written at once: `flush_interval_ms` only makes it
         // more often (docs/run-file.md, "The logger").
         let period_ns = DRAIN_NS.min(u64::from(config.logger.flush_interval_ms) * 1_000_000);
         Ok(LoggerTask {
             subs,
-            sink: Sink::new(out, preamble.len() as u64),
+            sink: Sink::new(out, preamble.len() as u64, blocks),
             syncer,
             log: Log::new(),
             file,
@@ -290,6 +306,7 @@ impl Task for LoggerTask<'_> {
         tracing::info!(
             path = %path.display(),
             bytes = sink.bytes,
+            frame_bytes = sink.frame_bytes,
             gaps = ?report.gaps,
             dropped = report.dropped,
             end = report.end_note.as_deref().unwrap_or("none"),

@@ -94,7 +94,7 @@ pub fn decode<T: Pod>(payload: &[u8]) -> Option<T> {
 /// The git revision this was built from (`git describe --always --dirty`).
 pub const GIT_REVISION: &str = env!("CRANE_GIT_REVISION");
 
-/// The header of a run of `config`.
+/// The header of a run of `config`, stored as its `logger.compression` says.
 pub fn header(
     config: &Config,
     run_id: &str,
@@ -105,8 +105,10 @@ pub fn header(
         .ok()
         .and_then(|h| h.into_string().ok())
         .unwrap_or_else(|| "unknown".to_string());
+    let compression = config.logger.compression;
     Header {
-        format_version: crane_runfile::FORMAT_VERSION,
+        format_version: compression.format_version(),
+        compression,
         run_id: run_id.to_string(),
         start_unix_ns,
         start_monotonic_ns,

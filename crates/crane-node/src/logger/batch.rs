@@ -12,6 +12,8 @@ use std::collections::BTreeMap;
 use std::path::Path;
 use std::time::SystemTime;
 
+/// Bytes the batch holds without reallocating: 2 s of every channel at 1 kHz.
+pub(super) const BATCH_CAPACITY: usize = 4 << 20;
 /// Gap ranges kept for the report (all are in the file).
 const REPORTED_RANGES: usize = 100;
 /// Channels recorded: ids 1..=6 (index id - 1).
@@ -90,8 +92,7 @@ pub(super) struct Log {
 impl Log {
     pub(super) fn new() -> Self {
         Log {
-            // 2 s of every channel at 1 kHz, so a batch never reallocates.
-            batch: Vec::with_capacity(4 << 20),
+            batch: Vec::with_capacity(BATCH_CAPACITY),
             received: [0; CHANNELS],
             queued: [0; CHANNELS],
             written: [0; CHANNELS],
@@ -190,7 +191,7 @@ impl Log {
         }
         match sink.write(&self.batch) {
             Ok(()) => self.commit(),
-            Err(e) => self.stop_writing(sink, &Stop::Write(e)),
+            Err(why) => self.stop_writing(sink, &why),
         }
     }
 
@@ -228,11 +229,11 @@ impl Log {
                     sink.stop(&Stop::Sync(e));
                 }
             }
-            Err(e) => {
+            Err(why) => {
                 // The batch with the end record failed: drop its frames, then the end
                 // record alone.
                 self.batch.truncate(records_end);
-                self.stop_writing(sink, &Stop::Write(e));
+                self.stop_writing(sink, &why);
             }
         }
     }
@@ -282,6 +283,7 @@ impl Log {
             gap_ranges: self.ranges.clone(),
             restarts: per(&restarts),
             bytes: sink.bytes,
+            frame_bytes: sink.frame_bytes,
             dropped: self.dropped.iter().sum(),
             write_error: sink.error.clone(),
             end_note: sink.end_note.clone(),
@@ -295,6 +297,7 @@ impl Log {
 mod tests {
     use super::*;
     use crane_ipc::channels::{SENSOR, SETPOINT};
+    use crane_runfile::{BlockEncoder, Compression};
     use std::io::Write;
 
     /// A disk with `room` bytes left: a write takes what fits, then fails with ENOSPC;
@@ -307,8 +310,13 @@ mod tests {
 
     impl Disk {
         fn with_preamble(room: usize) -> (Disk, u64) {
+            Disk::of(room, Compression::None)
+        }
+
+        fn of(room: usize, compression: Compression) -> (Disk, u64) {
             let header = crane_runfile::Header {
-                format_version: crane_runfile::FORMAT_VERSION,
+                format_version: compression.format_version(),
+                compression,
                 run_id: "test".into(),
                 start_unix_ns: 0,
                 start_monotonic_ns: 0,
@@ -416,7 +424,7 @@ mod tests {
     #[test]
     fn every_batch_is_written_at_once_and_the_close_counts_what_is_written() {
         let (disk, base) = Disk::with_preamble(usize::MAX);
-        let mut sink = Sink::new(disk, base);
+        let mut sink = Sink::new(disk, base, None);
         let mut log = Log::new();
         sensors(&mut log, 0..10);
         log.flush(&mut sink);
@@ -442,7 +450,7 @@ mod tests {
     #[test]
     fn stopping_for_disk_space_closes_the_file_and_counts_the_drops_apart() {
         let (disk, base) = Disk::with_preamble(usize::MAX);
-        let mut sink = Sink::new(disk, base);
+        let mut sink = Sink::new(disk, base, None);
         let mut log = Log::new();
         sensors(&mut log, 0..100);
         log.flush(&mut sink);
@@ -494,7 +502,7 @@ mod tests {
         let frame = crane_runfile::frame_len(size_of::<SensorSample>());
         // Room for 10 records and then some: the second batch does not fit, whole.
         let (disk, base) = Disk::with_preamble(10 * frame + 600);
-        let mut sink = Sink::new(disk, base);
+        let mut sink = Sink::new(disk, base, None);
         let mut log = Log::new();
         sensors(&mut log, 0..10);
         log.flush(&mut sink);
@@ -520,7 +528,7 @@ mod tests {
 
         // A disk with no room at all: no end record, but no partial frame either.
         let (disk, base) = Disk::with_preamble(frame + 5);
-        let mut sink = Sink::new(disk, base);
+        let mut sink = Sink::new(disk, base, None);
         let mut log = Log::new();
         sensors(&mut log, 0..3);
         log.flush(&mut sink);
@@ -529,5 +537,54 @@ mod tests {
         assert_eq!(run.records.len(), 0);
         let r = report(&log, &sink);
         assert_eq!((r.dropped, r.end_note), (3, None));
+    }
+
+    #[test]
+    fn compressed_batches_go_in_as_one_block_each_and_read_back() {
+        let (disk, base) = Disk::of(usize::MAX, Compression::Zstd);
+        let blocks = BlockEncoder::new(3, BATCH_CAPACITY).unwrap();
+        let mut sink = Sink::new(disk, base, Some(blocks));
+        let mut log = Log::new();
+        sensors(&mut log, 0..500);
+        log.flush(&mut sink);
+        let first = sink.out.data.len();
+        sensors(&mut log, 500..1000);
+        log.close(&mut sink, "closed cleanly: stopped by a stop request");
+        assert!(
+            sink.bytes * 2 < sink.frame_bytes,
+            "{} bytes on disk for {} bytes of frames",
+            sink.bytes,
+            sink.frame_bytes
+        );
+        let run = crane_runfile::read(&sink.out.data).unwrap();
+        assert!(run.is_closed(), "{:?}", run.problem);
+        assert_eq!(run.header.compression, Compression::Zstd);
+        let sensors: Vec<_> = run.channel(channel::SENSOR).collect();
+        assert_eq!(sensors.len(), 1000);
+        assert_eq!((sensors[0].offset, sensors[0].in_block), (base, Some(0)));
+        assert_eq!(sensors[999].offset, first as u64, "the second block");
+        let last: SensorSample = record::decode(&sensors[999].payload).unwrap();
+        assert_eq!(last.seq, 999);
+        assert_eq!(report(&log, &sink).frame_bytes, sink.frame_bytes);
+    }
+
+    #[test]
+    fn a_failed_compressed_write_is_cut_back_and_the_end_record_goes_in_as_its_own_block() {
+        let (disk, base) = Disk::of(usize::MAX, Compression::Zstd);
+        let blocks = BlockEncoder::new(3, BATCH_CAPACITY).unwrap();
+        let mut sink = Sink::new(disk, base, Some(blocks));
+        let mut log = Log::new();
+        sensors(&mut log, 0..100);
+        log.flush(&mut sink);
+        // Room for a part of the next block, and for the end record's alone.
+        sink.out.room = 400;
+        sensors(&mut log, 100..2000);
+        log.flush(&mut sink);
+        let run = crane_runfile::read(&sink.out.data).unwrap();
+        assert!(run.is_closed(), "no partial block: {:?}", run.problem);
+        assert_eq!(run.channel(channel::SENSOR).count(), 100);
+        let note = run.footer.unwrap().note;
+        assert!(note.starts_with("writing stopped: write failed"), "{note}");
+        assert_eq!(report(&log, &sink).dropped, 1900);
     }
 }

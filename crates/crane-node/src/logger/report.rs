@@ -26,8 +26,12 @@ pub struct LoggerReport {
     pub gap_ranges: Vec<(String, u64, u64)>,
     /// Times `seq` went backwards (a restarted publisher), per channel.
     pub restarts: BTreeMap<String, u64>,
-    /// Bytes written.
+    /// Bytes written after the preamble (compressed, as on the disk).
     pub bytes: u64,
+    /// Bytes of the frames written, before compression (`bytes` for an uncompressed
+    /// file).
+    #[serde(default)]
+    pub frame_bytes: u64,
     /// Records received but not written because writing had stopped (all channels).
     pub dropped: u64,
     /// Why writing stopped, if it did.

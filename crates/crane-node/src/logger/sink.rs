@@ -2,6 +2,7 @@
 //! last whole batch when a write fails, and the helper thread that syncs it.
 
 use super::SYNC_INTERVAL;
+use crane_runfile::{BlockEncoder, RunFileError};
 use std::fs::File;
 use std::io::Write;
 use std::sync::mpsc::{self, RecvTimeoutError};
@@ -13,6 +14,9 @@ pub(super) enum Stop {
     /// A write of a batch failed (e.g. the disk is full).
     #[error("write failed: {0}")]
     Write(#[source] std::io::Error),
+    /// Compressing a batch failed (zstd out of memory).
+    #[error("compression failed: {0}")]
+    Compress(#[source] RunFileError),
     /// Syncing the file to the disk failed.
     #[error("sync failed: {0}")]
     Sync(#[source] std::io::Error),
@@ -48,8 +52,12 @@ pub(super) struct Sink<W: Output> {
     pub(super) out: W,
     /// Bytes of the preamble, written before the sink took over.
     pub(super) base: u64,
-    /// Bytes of whole batches written since.
+    /// Bytes of whole batches written since (compressed, as on the disk).
     pub(super) bytes: u64,
+    /// Bytes of the frames of those batches (before compression).
+    pub(super) frame_bytes: u64,
+    /// With `logger.compression = "zstd"`: each batch goes in as one zstd block.
+    blocks: Option<BlockEncoder>,
     /// Why writing stopped, if it did.
     pub(super) error: Option<String>,
     /// The note of the end record, once written.
@@ -57,11 +65,15 @@ pub(super) struct Sink<W: Output> {
 }
 
 impl<W: Output> Sink<W> {
-    pub(super) fn new(out: W, base: u64) -> Self {
+    /// A sink of `out`, which holds the `base` bytes of the preamble; `blocks`
+    /// compresses each batch into a zstd block (a file whose header says so).
+    pub(super) fn new(out: W, base: u64, blocks: Option<BlockEncoder>) -> Self {
         Sink {
             out,
             base,
             bytes: 0,
+            frame_bytes: 0,
+            blocks,
             error: None,
             end_note: None,
         }
@@ -72,19 +84,25 @@ impl<W: Output> Sink<W> {
         self.error.is_none() && self.end_note.is_none()
     }
 
-    /// Write a batch of whole frames. On failure the output is cut back to its last
-    /// whole batch, so it never ends in a partial frame.
-    pub(super) fn write(&mut self, batch: &[u8]) -> Result<(), std::io::Error> {
-        match self.out.write_all(batch) {
+    /// Write a batch of whole frames (compressed: as one zstd block), with one write.
+    /// On failure the output is cut back to its last whole batch, so it never ends in a
+    /// partial frame.
+    pub(super) fn write(&mut self, batch: &[u8]) -> Result<(), Stop> {
+        let bytes = match &mut self.blocks {
+            Some(blocks) => blocks.encode(batch).map_err(Stop::Compress)?,
+            None => batch,
+        };
+        match self.out.write_all(bytes) {
             Ok(()) => {
-                self.bytes += batch.len() as u64;
+                self.bytes += bytes.len() as u64;
+                self.frame_bytes += batch.len() as u64;
                 Ok(())
             }
             Err(e) => {
                 if let Err(t) = self.out.truncate(self.base + self.bytes) {
                     tracing::warn!("cannot cut the run file back to its last whole record: {t}");
                 }
-                Err(e)
+                Err(Stop::Write(e))
             }
         }
     }
