@@ -142,7 +142,10 @@ fn the_logger_writes_zstd_blocks_by_default_and_plain_frames_with_none() {
         log["bytes"].as_u64().unwrap(),
         log["frame_bytes"].as_u64().unwrap(),
     );
-    assert!(on_disk * 2 < frames, "{on_disk} bytes for {frames} of frames");
+    assert!(
+        on_disk * 2 < frames,
+        "{on_disk} bytes for {frames} of frames"
+    );
 
     let plain_dir = run_dir("zstd-none");
     let config = tmp("zstd-none.toml");
@@ -164,13 +167,20 @@ fn the_logger_writes_zstd_blocks_by_default_and_plain_frames_with_none() {
     ]));
     let plain_file = only_file(&plain_dir);
     let plain_bytes = std::fs::read(&plain_file).unwrap();
-    assert_eq!(u32::from_le_bytes(plain_bytes[8..12].try_into().unwrap()), 1);
+    assert_eq!(
+        u32::from_le_bytes(plain_bytes[8..12].try_into().unwrap()),
+        1
+    );
     let plain = crane_runfile::read(&plain_bytes).unwrap();
     assert!(plain.is_closed() && plain.records.iter().all(|r| r.in_block.is_none()));
     // Lockstep is deterministic: the same trajectory either way.
     let xs = |r: &crane_runfile::RunFile| -> Vec<f64> {
         r.channel(crane_node::record::channel::SENSOR)
-            .map(|r| crane_node::record::decode::<crane_ipc::SensorSample>(&r.payload).unwrap().x_m)
+            .map(|r| {
+                crane_node::record::decode::<crane_ipc::SensorSample>(&r.payload)
+                    .unwrap()
+                    .x_m
+            })
             .collect()
     };
     assert_eq!(xs(&plain), xs(&packed));
@@ -179,7 +189,10 @@ fn the_logger_writes_zstd_blocks_by_default_and_plain_frames_with_none() {
             serde_json::from_str(&ok(&cranectl(&["report", f.to_str().unwrap(), "--json"])))
                 .unwrap();
         assert_eq!(report["closed"], true, "{report}");
-        assert_eq!(report["final_position_error_m"], run["final_position_error_m"]);
+        assert_eq!(
+            report["final_position_error_m"],
+            run["final_position_error_m"]
+        );
     }
     let _ = std::fs::remove_dir_all(dir);
     let _ = std::fs::remove_dir_all(plain_dir);

@@ -8,7 +8,9 @@
 //! about 4.5 kB, 45 kB and 450 kB (10, 100 and 1000 ticks of the rig at 1 kHz) and
 //! compressed at LEVEL (default 3) three ways: each batch on its own (independent
 //! blocks), one stream flushed at the end of each batch (what the logger writes), and
-//! the whole file at once.
+//! the whole file at once; and the CPU time the logger's encoder
+//! (`crane_runfile::BlockEncoder`) takes for the batches of 4.5 kB, per second of the
+//! run's records at 1 kHz (one tick: 450 bytes).
 
 use std::io;
 use zstd::stream::raw::{Encoder, InBuffer, Operation, OutBuffer};
@@ -26,10 +28,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ends.push(frames.position());
     }
     let body = &bytes[start..*ends.last().ok_or("no frames")?];
-    println!(
-        "{path}: {} bytes of frames, zstd level {level}",
-        body.len()
-    );
+    println!("{path}: {} bytes of frames, zstd level {level}", body.len());
     let whole = zstd::bulk::compress(body, level)?.len();
     println!("  whole file at once: {:.2}x", ratio(body.len(), whole));
     for target in [4_500, 45_000, 450_000] {
@@ -52,6 +51,28 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             ratio(body.len(), streamed),
         );
     }
+    let batches = batches(&ends, start, 4_500);
+    let mut encoder = crane_runfile::BlockEncoder::new(level, 1 << 20)?;
+    let mut written = 0;
+    // CPU time, not wall time: the figure must not depend on what else the machine runs.
+    let cpu = || -> Result<f64, nix::Error> {
+        let t = nix::time::clock_gettime(nix::time::ClockId::CLOCK_PROCESS_CPUTIME_ID)?;
+        Ok(t.tv_sec() as f64 + t.tv_nsec() as f64 * 1e-9)
+    };
+    let t = cpu()?;
+    for _ in 0..5 {
+        for &(a, b) in &batches {
+            written += encoder.encode(&bytes[a..b])?.len();
+        }
+    }
+    let per_pass = (cpu()? - t) / 5.0;
+    let rig_s = body.len() as f64 / 450_000.0;
+    println!(
+        "  BlockEncoder, 4.5 kB batches: {:.2}x, {:.1} ms of CPU per pass = {:.3} % of one CPU at the rig's 450 kB/s",
+        ratio(5 * body.len(), written),
+        per_pass * 1e3,
+        per_pass / rig_s * 100.0
+    );
     Ok(())
 }
 

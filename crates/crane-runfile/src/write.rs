@@ -84,7 +84,10 @@ impl<W: Write> Writer<W> {
             return Err(RunFileError::Failed);
         }
         let result = match &mut self.blocks {
-            None => self.out.write_all(&self.scratch).map_err(RunFileError::from),
+            None => self
+                .out
+                .write_all(&self.scratch)
+                .map_err(RunFileError::from),
             Some(_) if self.scratch.is_empty() => Ok(()),
             Some(_) if !whole && self.scratch.len() < WRITER_BLOCK_LEN => return Ok(()),
             Some(blocks) => blocks

@@ -268,7 +268,10 @@ fn a_block_that_decompresses_to_another_length_is_corrupt() {
     let end = file.len() - 4;
     let crc = crc32fast::hash(&file[at + 4..end]);
     file[end..].copy_from_slice(&crc.to_le_bytes());
-    assert_eq!(u16::from_le_bytes([file[at + 4], file[at + 5]]), BLOCK_CHANNEL);
+    assert_eq!(
+        u16::from_le_bytes([file[at + 4], file[at + 5]]),
+        BLOCK_CHANNEL
+    );
     match read(&file).unwrap().problem {
         Some(ReadProblem::Corrupt { what, .. }) => {
             assert!(what.contains("its length says"), "{what}")

@@ -1,9 +1,9 @@
 //! Round trip, truncation, corruption and writer checks of the run-file format.
 
 use crane_runfile::{
-    ChannelInfo, Compression, END_CHANNEL, FORMAT_VERSION_PLAIN, FRAME_SYNC, Footer, GAP_CHANNEL, Gap, GapRecord,
-    Header, MAGIC, ReadProblem, Record, RunFileError, Writer, encode_footer, encode_frame,
-    encode_gap, encode_preamble, frame_len, read,
+    ChannelInfo, Compression, END_CHANNEL, FORMAT_VERSION_PLAIN, FRAME_SYNC, Footer, GAP_CHANNEL,
+    Gap, GapRecord, Header, MAGIC, ReadProblem, Record, RunFileError, Writer, encode_footer,
+    encode_frame, encode_gap, encode_preamble, frame_len, read,
 };
 use proptest::prelude::*;
 

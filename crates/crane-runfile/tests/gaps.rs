@@ -2,8 +2,8 @@
 //! apart as damage by `RunFile::check_gaps` (docs/run-file.md, "Implausible gap records").
 
 use crane_runfile::{
-    ChannelInfo, Compression, FORMAT_VERSION_PLAIN, GapBounds, GapRecord, Header, ImplausibleGap, Record, RunFile,
-    Sequenced, Writer, read,
+    ChannelInfo, Compression, FORMAT_VERSION_PLAIN, GapBounds, GapRecord, Header, ImplausibleGap,
+    Record, RunFile, Sequenced, Writer, read,
 };
 
 /// Channel 1: numbered, payload `seq` and a time stamp (ns), both u64 LE. Channel 2: not
