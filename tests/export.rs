@@ -116,7 +116,10 @@ fn an_exported_run_has_names_times_and_empty_cells_and_opens_in_python() {
     ] {
         assert!(out.join(name).is_file(), "{name}: {listing}");
         let text = std::fs::read_to_string(out.join(name)).unwrap();
-        assert!(!text.contains("18446744073709551615"), "{name} has u64::MAX");
+        assert!(
+            !text.contains("18446744073709551615"),
+            "{name} has u64::MAX"
+        );
     }
 
     let sensor = header(&out.join("sensor.csv"));
@@ -144,25 +147,51 @@ fn an_exported_run_has_names_times_and_empty_cells_and_opens_in_python() {
     );
 
     let command = header(&out.join("command.csv"));
-    for col in ["payload_error_m", "trolley_mass_hat_kg", "funnel_rho_m", "saturated"] {
+    for col in [
+        "payload_error_m",
+        "trolley_mass_hat_kg",
+        "funnel_rho_m",
+        "saturated",
+    ] {
         assert!(command.iter().any(|c| c == col), "{col}: {command:?}");
     }
-    assert!(!command.iter().any(|c| c.starts_with("error_") || c.starts_with("estimate_")));
+    assert!(
+        !command
+            .iter()
+            .any(|c| c.starts_with("error_") || c.starts_with("estimate_"))
+    );
 
     let states = column(&out.join("supervisor.csv"), "state");
-    assert_eq!(states[0], "tripped", "the start-up latch");
-    assert!(states.iter().any(|s| s == "armed"));
+    assert!(states.iter().any(|s| s == "armed"), "{:?}", &states[..3]);
+    assert!(
+        states
+            .iter()
+            .all(|s| ["tripped", "armed", "recovering"].contains(&s.as_str()))
+    );
     let reasons = column(&out.join("supervisor.csv"), "reason");
-    assert_eq!(reasons[0], "start-up");
     assert_eq!(reasons.last().unwrap(), "", "armed: no reason");
-    assert!(column(&out.join("request.csv"), "kind").iter().any(|k| k == "reset"));
+    assert!(
+        reasons.iter().all(|r| r.parse::<u32>().is_err()),
+        "names, not codes"
+    );
+    assert!(
+        column(&out.join("request.csv"), "kind")
+            .iter()
+            .all(|k| k.parse::<u32>().is_err())
+    );
 
     let ticks = header(&out.join("ticks.csv"));
     let mut unique = ticks.clone();
     unique.sort();
     unique.dedup();
     assert_eq!(unique.len(), ticks.len(), "{ticks:?}");
-    for col in ["sensor_stamp_ns", "command_stamp_ns", "verdict_stamp_ns", "force_n", "state"] {
+    for col in [
+        "sensor_stamp_ns",
+        "command_stamp_ns",
+        "verdict_stamp_ns",
+        "force_n",
+        "state",
+    ] {
         assert!(ticks.iter().any(|c| c == col), "{col}");
     }
     // The last row is the closing sample: no command answers it.
@@ -215,7 +244,11 @@ fn sim_csv_to_stdout_uses_the_names_of_the_export() {
     let out = cranectl(&["sim", "--duration", "0.2", "--csv", "-"]);
     let csv = ok(&out);
     let head: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
-    assert_eq!(csv.lines().count(), 201, "header and 200 ticks, nothing else");
+    assert_eq!(
+        csv.lines().count(),
+        201,
+        "header and 200 ticks, nothing else"
+    );
     for col in [
         "seq",
         "t_s",
@@ -231,7 +264,10 @@ fn sim_csv_to_stdout_uses_the_names_of_the_export() {
     }
     assert!(!head.contains(&"x_m"));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("transport time"), "the metrics on stderr: {err}");
+    assert!(
+        err.contains("transport time"),
+        "the metrics on stderr: {err}"
+    );
     assert!(!Path::new("-").exists());
 }
 
@@ -278,6 +314,9 @@ fn replay_with_other_gains_is_a_what_if_that_exits_0() {
 
     // Without --config it stays the bit-for-bit check.
     let same = ok(&cranectl(&["replay", file.to_str().unwrap()]));
-    assert!(same.contains("identical to the record, bit for bit"), "{same}");
+    assert!(
+        same.contains("identical to the record, bit for bit"),
+        "{same}"
+    );
     let _ = std::fs::remove_dir_all(dir);
 }

@@ -151,7 +151,10 @@ pub fn sensor_row(cx: &Context, s: &SensorSample) -> Row {
         (col::X_MEASURED_M, s.x_m.to_string()),
         (col::V_ESTIMATED_M_PER_S, s.v_m_per_s.to_string()),
         (col::THETA_MEASURED_RAD, s.theta_rad.to_string()),
-        (col::OMEGA_ESTIMATED_RAD_PER_S, s.omega_rad_per_s.to_string()),
+        (
+            col::OMEGA_ESTIMATED_RAD_PER_S,
+            s.omega_rad_per_s.to_string(),
+        ),
         ("position_counts", s.position_counts.to_string()),
         ("angle_counts", s.angle_counts.to_string()),
         ("applied_force_n", s.applied_force_n.to_string()),
@@ -188,7 +191,12 @@ pub fn command_row(cx: &Context, c: &CommandSample) -> Row {
         (col::FEEDFORWARD_N, c.feedforward_n.to_string()),
         (col::SLIDING_SURFACE, c.sliding_surface.to_string()),
     ];
-    row.extend(d.errors.iter().zip(c.errors).map(|(n, v)| (*n, v.to_string())));
+    row.extend(
+        d.errors
+            .iter()
+            .zip(c.errors)
+            .map(|(n, v)| (*n, v.to_string())),
+    );
     row.extend(
         d.estimates
             .iter()
@@ -345,7 +353,10 @@ fn part(
     row.into_iter()
         .filter(move |(n, _)| !skip.contains(n))
         .map(move |(n, v)| {
-            let name = rename.iter().find(|(from, _)| *from == n).map_or(n, |r| r.1);
+            let name = rename
+                .iter()
+                .find(|(from, _)| *from == n)
+                .map_or(n, |r| r.1);
             (name, if present { v } else { String::new() })
         })
 }
@@ -537,8 +548,10 @@ pub struct ChannelMeta {
 }
 
 fn utc(unix_ns: u64) -> String {
-    humantime::format_rfc3339_millis(std::time::UNIX_EPOCH + std::time::Duration::from_nanos(unix_ns))
-        .to_string()
+    humantime::format_rfc3339_millis(
+        std::time::UNIX_EPOCH + std::time::Duration::from_nanos(unix_ns),
+    )
+    .to_string()
 }
 
 /// The metadata of `r`, listing `files`.
@@ -569,9 +582,8 @@ pub fn metadata(r: &Run, files: Vec<String>) -> Metadata {
                     name: c.name.clone(),
                     type_name: c.type_name.clone(),
                     records: r.file.channel(c.id).count(),
-                    records_written: footer.and_then(|f| {
-                        f.records.iter().find(|(id, _)| *id == c.id).map(|p| p.1)
-                    }),
+                    records_written: footer
+                        .and_then(|f| f.records.iter().find(|(id, _)| *id == c.id).map(|p| p.1)),
                     gap_records: gaps.clone().count(),
                     lost: gaps.map(|g| g.record.lost()).fold(0, u64::saturating_add),
                 }
@@ -594,15 +606,28 @@ pub fn export(r: &Run, dir: &Path) -> Result<Vec<(PathBuf, Option<usize>)>, Runs
     let mut written = vec![
         table(dir, channels::SENSOR.name, &cx, &r.sensors, sensor_row)?,
         table(dir, channels::COMMAND.name, &cx, &r.commands, command_row)?,
-        table(dir, channels::SUPERVISOR.name, &cx, &r.verdicts, verdict_row)?,
-        table(dir, channels::SETPOINT.name, &cx, &r.setpoints, setpoint_row)?,
+        table(
+            dir,
+            channels::SUPERVISOR.name,
+            &cx,
+            &r.verdicts,
+            verdict_row,
+        )?,
+        table(
+            dir,
+            channels::SETPOINT.name,
+            &cx,
+            &r.setpoints,
+            setpoint_row,
+        )?,
         table(dir, channels::REQUEST.name, &cx, &r.requests, request_row)?,
         table(dir, channels::STATUS.name, &cx, &r.statuses, status_row)?,
         table_of(dir, "gaps", &cx, &r.file.gaps, gap_row, &NO_GAP)?,
     ];
     let ticks = dir.join(format!("{TICKS}.csv"));
     let file = std::fs::File::create(&ticks).map_err(|e| RunsError::write(&ticks, e))?;
-    let n = write_ticks(r, std::io::BufWriter::new(file)).map_err(|e| RunsError::write(&ticks, e))?;
+    let n =
+        write_ticks(r, std::io::BufWriter::new(file)).map_err(|e| RunsError::write(&ticks, e))?;
     written.push((ticks, n));
 
     let config = dir.join("config.toml");

@@ -130,11 +130,7 @@ pub fn replay(r: &Run, overrides: Option<&Path>) -> Result<Replayed, RunsError> 
                 recorded_n: c.force_n,
                 replayed_n: out.force_n,
             };
-            forces.push(
-                &at,
-                c.flags & command_flags::SATURATED != 0,
-                out.saturated,
-            );
+            forces.push(&at, c.flags & command_flags::SATURATED != 0, out.saturated);
             if out.force_n.to_bits() != c.force_n.to_bits() {
                 differing += 1;
                 if first.is_none() {
@@ -242,7 +238,11 @@ impl ForceSums {
 }
 
 fn rms(sum_sq: f64, n: u64) -> f64 {
-    if n == 0 { 0.0 } else { (sum_sq / n as f64).sqrt() }
+    if n == 0 {
+        0.0
+    } else {
+        (sum_sq / n as f64).sqrt()
+    }
 }
 
 /// The what-if of `replay --config`: the comparison already made, the force figures,
@@ -307,7 +307,10 @@ fn simulated(r: &Run, config: &Config) -> Result<Option<SimulatedPair>, RunsErro
     let base = first.seq;
     let mut targets: Vec<(u64, f64)> = Vec::new();
     for c in &life.commands {
-        if targets.last().is_none_or(|t| t.1.to_bits() != c.target_m.to_bits()) {
+        if targets
+            .last()
+            .is_none_or(|t| t.1.to_bits() != c.target_m.to_bits())
+        {
             targets.push((c.seq.saturating_sub(base), c.target_m));
         }
     }
@@ -538,17 +541,33 @@ impl std::fmt::Display for WhatIf {
             )?,
             None => writeln!(f, "; none of the {} commands differs", d.compared)?,
         }
-        writeln!(f, "{:<34}{:>14}{:>14}", "from the recorded samples", "recorded", "what-if")?;
+        writeln!(
+            f,
+            "{:<34}{:>14}{:>14}",
+            "from the recorded samples", "recorded", "what-if"
+        )?;
         let (a, b) = (&self.recorded_forces, &self.what_if_forces);
         let rows = [
-            ("peak force", format!("{:.3} N", a.peak_force_n), format!("{:.3} N", b.peak_force_n)),
-            ("RMS force", format!("{:.3} N", a.rms_force_n), format!("{:.3} N", b.rms_force_n)),
+            (
+                "peak force",
+                format!("{:.3} N", a.peak_force_n),
+                format!("{:.3} N", b.peak_force_n),
+            ),
+            (
+                "RMS force",
+                format!("{:.3} N", a.rms_force_n),
+                format!("{:.3} N", b.rms_force_n),
+            ),
             (
                 "control effort",
                 format!("{:.3} N2s", a.control_effort_n2_s),
                 format!("{:.3} N2s", b.control_effort_n2_s),
             ),
-            ("saturated ticks", a.saturated_ticks.to_string(), b.saturated_ticks.to_string()),
+            (
+                "saturated ticks",
+                a.saturated_ticks.to_string(),
+                b.saturated_ticks.to_string(),
+            ),
         ];
         for (name, x, y) in rows {
             writeln!(f, "  {name:<32}{x:>14}{y:>14}")?;
@@ -576,22 +595,40 @@ impl std::fmt::Display for WhatIf {
 /// The metrics of two simulated runs, row by row.
 fn metric_rows(a: &Metrics, b: &Metrics) -> Vec<(&'static str, String, String)> {
     let opt = |v: Option<f64>, scale: f64, unit: &str| {
-        v.map_or_else(|| "not reached".to_string(), |v| format!("{:.3} {unit}", v * scale))
+        v.map_or_else(
+            || "not reached".to_string(),
+            |v| format!("{:.3} {unit}", v * scale),
+        )
     };
     let deg = 180.0 / std::f64::consts::PI;
     let both = |g: &dyn Fn(&Metrics) -> String| (g(a), g(b));
     let rows: [(&'static str, (String, String)); 8] = [
-        ("transport time", both(&|m| opt(m.transport_time_s, 1.0, "s"))),
+        (
+            "transport time",
+            both(&|m| opt(m.transport_time_s, 1.0, "s")),
+        ),
         ("settled time", both(&|m| opt(m.settled_time_s, 1.0, "s"))),
-        ("max swing", both(&|m| format!("{:.3} deg", m.max_swing_rad * deg))),
-        ("residual swing", both(&|m| opt(m.residual_swing_rad, deg, "deg"))),
+        (
+            "max swing",
+            both(&|m| format!("{:.3} deg", m.max_swing_rad * deg)),
+        ),
+        (
+            "residual swing",
+            both(&|m| opt(m.residual_swing_rad, deg, "deg")),
+        ),
         (
             "final position error",
             both(&|m| format!("{:.2} mm", m.final_position_error_m * 1e3)),
         ),
         ("peak force", both(&|m| format!("{:.3} N", m.peak_force_n))),
-        ("control effort", both(&|m| format!("{:.3} N2s", m.control_effort_n2_s))),
-        ("non-finite samples", both(&|m| m.non_finite_samples.to_string())),
+        (
+            "control effort",
+            both(&|m| format!("{:.3} N2s", m.control_effort_n2_s)),
+        ),
+        (
+            "non-finite samples",
+            both(&|m| m.non_finite_samples.to_string()),
+        ),
     ];
     rows.into_iter().map(|(n, (x, y))| (n, x, y)).collect()
 }

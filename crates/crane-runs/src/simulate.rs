@@ -24,7 +24,11 @@ pub fn simulate_moves(
     let mut controller = config.control.build(&config.source_name)?;
     let mut crane = SimulatedCrane::new(config.plant_model(), initial, &config.sensors);
     let default = [(0, config.control.target_m)];
-    let targets = if targets.is_empty() { &default[..] } else { targets };
+    let targets = if targets.is_empty() {
+        &default[..]
+    } else {
+        targets
+    };
     let last = targets[targets.len() - 1].1;
     let mut next = 0;
     let mut target_m = targets[0].1;

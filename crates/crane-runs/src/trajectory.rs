@@ -29,9 +29,9 @@ impl Trajectory {
     /// Create the file named by `--csv` (nothing if `None`; standard output for `-`).
     pub fn create(path: Option<&Path>) -> Result<Self, RunsError> {
         let out = match path {
-            Some(p) if is_stdout(p) => Some(Out::Stdout(csv::Writer::from_writer(
-                std::io::stdout(),
-            ))),
+            Some(p) if is_stdout(p) => {
+                Some(Out::Stdout(csv::Writer::from_writer(std::io::stdout())))
+            }
             Some(p) => Some(Out::File(
                 p.to_path_buf(),
                 csv::Writer::from_path(p).map_err(|source| RunsError::CreateCsv {
@@ -75,11 +75,19 @@ impl Trajectory {
         let (path, flushed) = match self.out {
             None => return Ok(None),
             Some(Out::File(path, mut w)) => {
-                let flushed = if self.error.is_none() { w.flush() } else { Ok(()) };
+                let flushed = if self.error.is_none() {
+                    w.flush()
+                } else {
+                    Ok(())
+                };
                 (path, flushed)
             }
             Some(Out::Stdout(mut w)) => {
-                let flushed = if self.error.is_none() { w.flush() } else { Ok(()) };
+                let flushed = if self.error.is_none() {
+                    w.flush()
+                } else {
+                    Ok(())
+                };
                 (PathBuf::from("-"), flushed)
             }
         };
