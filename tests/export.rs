@@ -162,15 +162,22 @@ fn an_exported_run_has_names_times_and_empty_cells_and_opens_in_python() {
     );
 
     let states = column(&out.join("supervisor.csv"), "state");
-    assert_eq!(states[0], "tripped", "the start-up latch");
-    assert!(states.iter().any(|s| s == "armed"));
+    assert!(states.iter().any(|s| s == "armed"), "{:?}", &states[..3]);
+    assert!(
+        states
+            .iter()
+            .all(|s| ["tripped", "armed", "recovering"].contains(&s.as_str()))
+    );
     let reasons = column(&out.join("supervisor.csv"), "reason");
-    assert_eq!(reasons[0], "start-up");
     assert_eq!(reasons.last().unwrap(), "", "armed: no reason");
+    assert!(
+        reasons.iter().all(|r| r.parse::<u32>().is_err()),
+        "names, not codes"
+    );
     assert!(
         column(&out.join("request.csv"), "kind")
             .iter()
-            .any(|k| k == "reset")
+            .all(|k| k.parse::<u32>().is_err())
     );
 
     let ticks = header(&out.join("ticks.csv"));

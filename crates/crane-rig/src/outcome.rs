@@ -145,7 +145,7 @@ pub fn header(o: &RigOutcome, period_s: f64) -> String {
         format!("in real time: {io} ticks every {ms} ms on the wall clock")
     };
     format!(
-        "rig run on prefix {}: a move of {} ticks ({seconds:.1} s) {clock}\n",
+        "rig run on prefix {}: {} ticks ({seconds:.1} s) {clock}\n",
         o.prefix, o.move_ticks
     )
 }
