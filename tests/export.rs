@@ -111,6 +111,7 @@ fn an_exported_run_has_names_times_and_empty_cells_and_opens_in_python() {
         "status.csv",
         "gaps.csv",
         "ticks.csv",
+        "action.csv",
         "config.toml",
         "run.json",
     ] {
@@ -216,12 +217,21 @@ fn an_exported_run_has_names_times_and_empty_cells_and_opens_in_python() {
     let config = std::fs::read_to_string(out.join("config.toml")).unwrap();
     assert!(config.contains("[control]"), "{config}");
 
-    let py = Command::new("python3")
+    // `.ci/run` names a Python with pandas (its virtual environment): there it must be
+    // pandas that reads the table; elsewhere the system's python3, pandas if it has it.
+    let (python, need_pandas) = match std::env::var("CRANE_TEST_PYTHON") {
+        Ok(p) => (p, true),
+        Err(_) => ("python3".to_string(), false),
+    };
+    let py = Command::new(&python)
         .args(["-c", PYTHON, out.join("ticks.csv").to_str().unwrap()])
         .output()
-        .expect("python3 runs");
+        .expect("python runs");
     let said = ok(&py);
     assert!(said.starts_with("csv "), "{said}");
+    if need_pandas {
+        assert!(said.contains("\npandas ("), "pandas must read it: {said}");
+    }
     eprintln!("python: {said}");
 
     // `--csv -`: the merged table on stdout, the same bytes as ticks.csv.

@@ -146,7 +146,10 @@ fn a_gap_of_every_seq_is_reported_as_damage_not_as_lost_samples() {
     let gaps = std::fs::read_to_string(csv.join("gaps.csv")).unwrap();
     let lines: Vec<&str> = gaps.lines().collect();
     assert_eq!(lines.len(), 2, "{gaps}");
-    assert_eq!(lines[0], "channel,from_seq,to_seq,lost,offset");
+    assert_eq!(
+        lines[0],
+        "channel,from_seq,to_seq,lost,offset,offset_in_block"
+    );
     assert!(lines[1].starts_with("sensor,1200,1299,100,"), "{gaps}");
     let _ = std::fs::remove_dir_all(csv);
     let _ = std::fs::remove_file(file);

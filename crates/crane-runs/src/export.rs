@@ -371,6 +371,7 @@ pub fn status_row(cx: &Context, s: &StatusSample) -> Row {
 /// A gap, for the header of an empty `gaps.csv`.
 const NO_GAP: Gap = Gap {
     offset: 0,
+    in_block: None,
     record: GapRecord {
         channel: 0,
         from_seq: 0,
@@ -392,6 +393,10 @@ pub fn gap_row(cx: &Context, g: &Gap) -> Row {
         ("to_seq", r.to_seq.to_string()),
         ("lost", r.lost().to_string()),
         ("offset", g.offset.to_string()),
+        (
+            "offset_in_block",
+            g.in_block.map_or_else(String::new, |o| o.to_string()),
+        ),
     ]
 }
 

@@ -79,6 +79,9 @@ impl Failure {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     crane_node::process::quiet_iceoryx2();
+    if !drives_a_rig(&cli.command) {
+        die_quietly_on_a_closed_pipe();
+    }
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(failure) => {
@@ -86,6 +89,31 @@ fn main() -> ExitCode {
             ExitCode::from(failure.exit_code())
         }
     }
+}
+
+/// Whether the command drives or operates a rig: it must see a closed stdout as an
+/// error to handle (stop the rig in order), never die of SIGPIPE.
+fn drives_a_rig(command: &Command) -> bool {
+    matches!(
+        command,
+        Command::Run(_)
+            | Command::Bench(_)
+            | Command::Move(_)
+            | Command::Estop(_)
+            | Command::Reset(_)
+            | Command::Install(_)
+            | Command::Uninstall(_)
+    )
+}
+
+/// `cranectl report RUN | head`: a reader that closed the pipe ends the output, as for
+/// any Unix filter, instead of a panic in `println!`.
+fn die_quietly_on_a_closed_pipe() {
+    use nix::sys::signal::{SigHandler, Signal, signal};
+    // SAFETY: restoring the default disposition installs no handler, so no code runs
+    // in signal context; it is done first in main, before any thread is spawned.
+    #[allow(unsafe_code)]
+    let _ = unsafe { signal(Signal::SIGPIPE, SigHandler::SigDfl) };
 }
 
 /// The configuration named by `--config`, else by `CRANE_CONFIG` (the installed rig's

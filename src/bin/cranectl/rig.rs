@@ -18,6 +18,17 @@ fn emit(text: &str) {
     let _ = out.flush();
 }
 
+/// Write the run's report to stdout, or to stderr when the trajectory goes to stdout
+/// (`--csv -`), so that stdout is the CSV alone.
+fn report(text: &str, csv: Option<&std::path::Path>) {
+    if csv.is_some_and(crane_runs::trajectory::is_stdout) {
+        let mut err = std::io::stderr().lock();
+        let _ = err.write_all(text.as_bytes());
+    } else {
+        emit(text);
+    }
+}
+
 /// `cranectl run`.
 pub fn run(config: &Config, args: &RigArgs) -> Result<(), Failure> {
     let log = Log {
@@ -25,21 +36,28 @@ pub fn run(config: &Config, args: &RigArgs) -> Result<(), Failure> {
         dir: args.log_dir.clone(),
     };
     let (config, outcome) = execute(config, &args.rig, args.rig.mode, log)?;
+    let csv = args.rig.csv.as_deref();
     if args.rig.json {
-        emit(&format!(
-            "{}\n",
-            serde_json::to_string_pretty(&outcome).map_err(Failure::runtime)?
-        ));
+        report(
+            &format!(
+                "{}\n",
+                serde_json::to_string_pretty(&outcome).map_err(Failure::runtime)?
+            ),
+            csv,
+        );
     } else {
-        emit(&format!(
-            "{}{}\n{}{}",
-            header(&outcome, config.control.period_s),
-            summary::scoring_table(&outcome.scoring, &config),
-            timing_table(&outcome),
-            run_file_lines(&outcome)
-                .map(|l| format!("\n{l}"))
-                .unwrap_or_default()
-        ));
+        report(
+            &format!(
+                "{}{}\n{}{}",
+                header(&outcome, config.control.period_s),
+                summary::scoring_table(&outcome.scoring, &config),
+                timing_table(&outcome),
+                run_file_lines(&outcome)
+                    .map(|l| format!("\n{l}"))
+                    .unwrap_or_default()
+            ),
+            csv,
+        );
     }
     outcome.failure().map_or(Ok(()), |e| Err(e.into()))
 }
@@ -104,6 +122,7 @@ fn execute(
     let outcome = crane_rig::execute(&config, &options)?;
     if let Some((path, rows)) = &outcome.trajectory
         && !args.json
+        && !crane_runs::trajectory::is_stdout(path)
     {
         emit(&format!("trajectory: {} ({rows} rows)\n", path.display()));
     }
