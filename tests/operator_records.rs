@@ -143,9 +143,9 @@ fn moves_an_estop_and_resets_reach_the_record_and_each_move_is_scored_on_its_own
             )
         })
         .collect();
-    // cranectl run's own: its set-point and the reset that armed the crane; then the
+    // cranectl run's own: the reset that armed the crane, then its set-point; then the
     // test's: two moves, the e-stop and two resets, each from its own cranectl.
-    let by_run = [("move", "crane-controller"), ("reset", "crane-supervisor")];
+    let by_run = [("reset", "crane-supervisor"), ("move", "crane-controller")];
     let by_operator = [
         ("move", "crane-controller"),
         ("estop", "crane-supervisor"),

@@ -78,6 +78,9 @@ fn made(name: &str, items: &[Item], closed: bool) -> PathBuf {
         let footer = w.footer(1_800_000_010_000_000_000, "closed cleanly");
         w.finish(&footer).unwrap()
     } else {
+        // What a logger killed after its last batch leaves: every record written, no
+        // end record.
+        w.flush().unwrap();
         w.get_ref().clone()
     };
     std::fs::write(&path, bytes).unwrap();

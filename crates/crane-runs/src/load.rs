@@ -31,8 +31,10 @@ pub struct Run {
     pub requests: Vec<RequestSample>,
     /// The processes' status samples.
     pub statuses: Vec<StatusSample>,
-    /// The answers to the operator's set-points and requests (none in files written
-    /// before the `action` channel was recorded).
+    /// The answers to the operator's set-points and requests, in the order they were
+    /// given (by stamp: the logger receives the controller's and the supervisor's in
+    /// batches, not interleaved in time); none in files written before the `action`
+    /// channel was recorded.
     pub actions: Vec<ActionSample>,
     /// What the reader has to say about the file (read up to a problem, not closed,
     /// damaged gap records), for the user to see.
@@ -120,7 +122,11 @@ pub fn load(path: &Path) -> Result<Run, RunsError> {
         setpoints: decoded_grown(&file, channel::SETPOINT, path, SENDER_FIELDS)?,
         requests: decoded_grown(&file, channel::REQUEST, path, SENDER_FIELDS)?,
         statuses: decoded(&file, channel::STATUS, path)?,
-        actions: decoded(&file, channel::ACTION, path)?,
+        actions: {
+            let mut a: Vec<ActionSample> = decoded(&file, channel::ACTION, path)?;
+            a.sort_by_key(|a| a.stamp_ns);
+            a
+        },
         sensors,
         commands,
         verdicts,
