@@ -123,6 +123,11 @@ fn moves_an_estop_and_resets_reach_the_record_and_each_move_is_scored_on_its_own
         );
     }
 
+    // The record replays bit for bit, the trip and the re-arming included (the
+    // commands say where the law was started afresh).
+    let replay = ok(&cranectl(&["replay", &run_file]));
+    assert!(replay.contains("identical to the record"), "{replay}");
+
     // Every operator action is in the export, with who answered and what came of it.
     let export = dir.join("export");
     ok(&cranectl(&[
@@ -153,9 +158,11 @@ fn moves_an_estop_and_resets_reach_the_record_and_each_move_is_scored_on_its_own
         ("reset", "crane-supervisor"),
         ("move", "crane-controller"),
     ];
+    // The stop at the end (cranectl run's) is answered too, but the logger, stopping
+    // at the same request, may or may not record the answer.
     let of = |run: bool| -> Vec<(&str, &str)> {
         seen.iter()
-            .filter(|(_, _, o, r)| *o == "accepted" && *r == run)
+            .filter(|(k, _, o, r)| *o == "accepted" && *r == run && *k != "stop")
             .map(|(k, b, _, _)| (*k, *b))
             .collect()
     };
@@ -173,6 +180,10 @@ fn moves_an_estop_and_resets_reach_the_record_and_each_move_is_scored_on_its_own
         pids.len(),
         6,
         "each action names the cranectl that sent it: {actions:?}"
+    );
+    assert!(
+        seen.iter().all(|(k, _, _, r)| *k != "stop" || *r),
+        "only cranectl run stops: {seen:?}"
     );
     assert!(!pids.contains(""));
     let _ = std::fs::remove_dir_all(&dir);

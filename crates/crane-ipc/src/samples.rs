@@ -62,6 +62,10 @@ pub mod command_flags {
     /// A supervised recovery: the recovery law holds the position and damps the swing,
     /// its force within the recovery's limit.
     pub const RECOVERING: u32 = 1 << 4;
+    /// The law that answered (the recovery law when `RECOVERING`, else the configured
+    /// one) was started afresh before this step: on entering a recovery, and on the
+    /// first armed tick after a trip or a recovery (so `cranectl replay` does the same).
+    pub const LAW_RESET: u32 = 1 << 5;
 }
 
 /// [`SensorSample::applied_command_seq`] when no command was applied.

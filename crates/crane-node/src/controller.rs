@@ -286,6 +286,7 @@ fn command_sample(
         (d.envelope_lost, command_flags::ENVELOPE_LOST),
         (plan.holding, command_flags::HOLDING),
         (plan.law == Law::Recovery, command_flags::RECOVERING),
+        (plan.reset_law, command_flags::LAW_RESET),
     ] {
         if on {
             flags |= flag;

@@ -119,12 +119,13 @@ pub const SENSOR_FLAGS: [(u32, &str); 10] = [
 ];
 
 /// The bits of [`crane_ipc::CommandSample::flags`], by name.
-pub const COMMAND_FLAGS: [(u32, &str); 5] = [
+pub const COMMAND_FLAGS: [(u32, &str); 6] = [
     (command_flags::SATURATED, "saturated"),
     (command_flags::NON_FINITE, "non_finite"),
     (command_flags::ENVELOPE_LOST, "envelope_lost"),
     (command_flags::HOLDING, "holding"),
     (command_flags::RECOVERING, "recovering"),
+    (command_flags::LAW_RESET, "law_reset"),
 ];
 
 /// The bits set in `flags`, by the names of `known`, joined with `|`

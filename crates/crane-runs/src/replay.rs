@@ -97,6 +97,9 @@ pub fn replay(r: &Run, overrides: Option<&Path>) -> Result<Replayed, RunsError> 
     let period_ns = (config.control.period_s * 1e9).round() as u64;
     for life in lives.iter().filter(|l| !l.commands.is_empty()) {
         let mut law = config.control.build(&config.source_name)?;
+        let mut recovery_law = config
+            .control
+            .build_recovery(&config.source_name, config.supervisor.recovery.max_force_n)?;
         // The controller answered these ticks, in this order; it saw nothing else. A
         // gap in the record ends the comparison: the controller stepped on a sample the
         // replay does not have.
@@ -114,14 +117,26 @@ pub fn replay(r: &Run, overrides: Option<&Path>) -> Result<Replayed, RunsError> 
                 law.skip(s.periods_since(l, period_ns).saturating_sub(1));
             }
             last = Some(s);
+            // As the controller did (crane_node::controller): the configured law sees
+            // the applied force always; the law the command names answers, started
+            // afresh where the command says it was.
             let measured = s.estimate();
             law.observe_applied(s.applied_force_n);
-            let out = law.step(
-                &measured,
-                &Setpoint {
-                    target_m: c.target_m,
-                },
-            );
+            let setpoint = Setpoint {
+                target_m: c.target_m,
+            };
+            let fresh = c.flags & command_flags::LAW_RESET != 0;
+            let out = if c.flags & command_flags::RECOVERING != 0 {
+                if fresh {
+                    recovery_law.reset();
+                }
+                recovery_law.step(&measured, &setpoint)
+            } else {
+                if fresh {
+                    law.reset();
+                }
+                law.step(&measured, &setpoint)
+            };
             in_life += 1;
             let at = Divergence {
                 lifetime: life.number,
@@ -279,8 +294,8 @@ fn what_if(
 
 /// Both configurations in closed loop on the simulated plant of the run's own
 /// configuration, from the state of its first lifetime's first sensor sample (the
-/// true one where the record has it), to the targets its commands worked to, for as
-/// many ticks as that lifetime had (none if no lifetime has commands).
+/// true one where the record has it), to the targets its commands worked to (not the
+/// positions they held), for as many ticks as that lifetime had (none if no lifetime has commands).
 fn simulated(r: &Run, config: &Config) -> Result<Option<SimulatedPair>, RunsError> {
     let lives = lifetimes(r);
     let Some(life) = lives.iter().find(|l| !l.commands.is_empty()) else {
@@ -306,7 +321,13 @@ fn simulated(r: &Run, config: &Config) -> Result<Option<SimulatedPair>, RunsErro
     };
     let base = first.seq;
     let mut targets: Vec<(u64, f64)> = Vec::new();
-    for c in &life.commands {
+    // The operator's targets only: a held position (start-up, a trip, a recovery) is
+    // where the recorded crane happened to stand.
+    for c in life
+        .commands
+        .iter()
+        .filter(|c| c.flags & command_flags::HOLDING == 0)
+    {
         if targets
             .last()
             .is_none_or(|t| t.1.to_bits() != c.target_m.to_bits())
