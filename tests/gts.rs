@@ -77,15 +77,18 @@ fn a_move_through_the_board_driver_reaches_the_target() {
     let _ = std::fs::remove_dir_all(dir);
 }
 
-/// config/rig-fake.toml, after checking that the library its bare name means is where
-/// `cargo build` puts it: beside the binaries.
+/// config/rig-fake.toml, with the library its bare name means where `cargo build` puts
+/// it: beside the binaries. `cargo test` alone leaves it in `deps/`; it is copied up as
+/// `cargo build` would (a copy under a temporary name, renamed: tests run in parallel).
 fn beside_the_binaries_config() -> String {
     let beside = std::path::Path::new(CRANECTL).with_file_name("libgts_fake.so");
-    assert!(
-        beside.is_file(),
-        "no {}: `cargo build` (or `cargo test --workspace`) builds it there",
-        beside.display()
-    );
+    if !beside.is_file() {
+        let built = fake_library();
+        let part = beside.with_extension(format!("so.{}", std::process::id()));
+        std::fs::copy(&built, &part).expect("copy libgts_fake.so beside the binaries");
+        std::fs::rename(&part, &beside).expect("libgts_fake.so beside the binaries");
+    }
+    assert!(beside.is_file(), "no {}", beside.display());
     concat!(env!("CARGO_MANIFEST_DIR"), "/config/rig-fake.toml").to_string()
 }
 
