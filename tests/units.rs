@@ -18,6 +18,7 @@ fn binary(name: &str) -> &'static str {
         "crane-controller" => env!("CARGO_BIN_EXE_crane-controller"),
         "crane-supervisor" => env!("CARGO_BIN_EXE_crane-supervisor"),
         "crane-logger" => env!("CARGO_BIN_EXE_crane-logger"),
+        "crane-bridge" => env!("CARGO_BIN_EXE_crane-bridge"),
         other => panic!("a unit starts {other}, which this workspace does not build"),
     }
 }
@@ -51,7 +52,7 @@ fn services() -> Vec<(String, BTreeMap<String, Vec<String>>)> {
         })
         .collect();
     units.sort();
-    assert_eq!(units.len(), 5, "one unit per process");
+    assert_eq!(units.len(), 6, "one unit per process");
     units
 }
 

@@ -16,6 +16,7 @@ pub const SUPERVISOR: &str = env!("CARGO_BIN_EXE_crane-supervisor");
 pub const CONTROLLER: &str = env!("CARGO_BIN_EXE_crane-controller");
 pub const LOGGER: &str = env!("CARGO_BIN_EXE_crane-logger");
 pub const GTS400: &str = env!("CARGO_BIN_EXE_crane-gts400");
+pub const BRIDGE: &str = env!("CARGO_BIN_EXE_crane-bridge");
 
 /// One rig at a time: on two cores, parallel rigs at SCHED_FIFO would make each
 /// other's timing (and so the real-time metrics) a matter of luck.

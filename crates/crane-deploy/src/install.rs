@@ -22,12 +22,13 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 /// The process binaries and cranectl, installed into `usr/local/bin`.
-pub const BINARIES: [&str; 6] = [
+pub const BINARIES: [&str; 7] = [
     "crane-sim",
     "crane-gts400",
     "crane-controller",
     "crane-supervisor",
     "crane-logger",
+    "crane-bridge",
     "cranectl",
 ];
 
@@ -35,13 +36,14 @@ pub const BINARIES: [&str; 6] = [
 const BIN_DIR: &str = "usr/local/bin";
 
 /// The units, by name (all in `etc/systemd/system`).
-pub const UNITS: [&str; 6] = [
+pub const UNITS: [&str; 7] = [
     "crane.target",
     "crane-sim.service",
     "crane-gts400.service",
     "crane-controller.service",
     "crane-supervisor.service",
     "crane-logger.service",
+    "crane-bridge.service",
 ];
 
 /// A file shipped in this crate: where it goes under the root, its text, its mode.
@@ -64,7 +66,7 @@ macro_rules! shipped {
 }
 
 /// Files owned by the project: replaced on every install, removed by uninstall.
-const FILES: [Shipped; 11] = [
+const FILES: [Shipped; 13] = [
     shipped!("etc/systemd/system/crane.target", "systemd/crane.target"),
     shipped!(
         "etc/systemd/system/crane-sim.service",
@@ -87,8 +89,16 @@ const FILES: [Shipped; 11] = [
         "systemd/crane-logger.service"
     ),
     shipped!(
+        "etc/systemd/system/crane-bridge.service",
+        "systemd/crane-bridge.service"
+    ),
+    shipped!(
         "etc/systemd/system/crane-.service.d/10-crane-rt.conf",
         "systemd/crane-.service.d/10-crane-rt.conf"
+    ),
+    shipped!(
+        "etc/systemd/system/crane-bridge.service.d/20-network.conf",
+        "systemd/crane-bridge.service.d/20-network.conf"
     ),
     shipped!("etc/sysusers.d/crane-rt.conf", "systemd/crane-rt.sysusers"),
     shipped!("etc/tmpfiles.d/crane-rt.conf", "systemd/crane-rt.tmpfiles"),
@@ -102,8 +112,11 @@ const FILES: [Shipped; 11] = [
     ),
 ];
 
-/// The drop-in directory, removed with its file.
-const DROP_IN_DIR: &str = "etc/systemd/system/crane-.service.d";
+/// The drop-in directories, removed with their files.
+const DROP_IN_DIRS: [&str; 2] = [
+    "etc/systemd/system/crane-.service.d",
+    "etc/systemd/system/crane-bridge.service.d",
+];
 
 /// The operator's configuration: written if absent, kept if changed.
 const CONFIG: [Shipped; 2] = [
@@ -494,9 +507,11 @@ pub fn uninstall_plan(options: &UninstallOptions) -> Result<Vec<Step>, DeployErr
             path: under(&root, file.path),
         });
     }
-    plan.push(Step::Remove {
-        path: under(&root, DROP_IN_DIR),
-    });
+    for dir in DROP_IN_DIRS {
+        plan.push(Step::Remove {
+            path: under(&root, dir),
+        });
+    }
     plan.push(Step::Remove {
         path: under(&root, "usr/local/share/doc/crane-rt"),
     });

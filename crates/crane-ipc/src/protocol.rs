@@ -198,6 +198,8 @@ wire_enum! {
         Gts400 = 4,
         /// `crane-logger`.
         Logger = 5,
+        /// `crane-bridge` (the Foxglove live view).
+        Bridge = 6,
     }
 }
 
@@ -210,6 +212,7 @@ impl ProcessKind {
             ProcessKind::Supervisor => "crane-supervisor",
             ProcessKind::Gts400 => "crane-gts400",
             ProcessKind::Logger => "crane-logger",
+            ProcessKind::Bridge => "crane-bridge",
         }
     }
 
@@ -328,7 +331,8 @@ mod tests {
             "unknown supervisor state code 7"
         );
         assert!(RequestKind::try_from(0).is_err());
-        assert!(ProcessKind::try_from(6).is_err());
+        assert_eq!(ProcessKind::try_from(6), Ok(ProcessKind::Bridge));
+        assert!(ProcessKind::try_from(7).is_err());
         assert!(Reason::try_from(150).is_err());
     }
 }

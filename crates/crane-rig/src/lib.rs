@@ -17,6 +17,7 @@ mod error;
 mod launch;
 pub mod operator;
 pub mod outcome;
+pub mod progress;
 pub mod session;
 pub mod status;
 
@@ -65,4 +66,7 @@ pub struct RigOptions {
     pub no_log: bool,
     /// The run file's directory (default: `logger.dir`).
     pub log_dir: Option<PathBuf>,
+    /// Draw the progress line on stderr during the move ([`progress`]): for a
+    /// terminal, not for `--json`.
+    pub progress: bool,
 }

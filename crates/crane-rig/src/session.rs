@@ -33,6 +33,7 @@ use crate::children::{ChildEnd, Children, How, Role, TERM_TIMEOUT, status_text};
 use crate::launch::{TempConfig, bin_dir, describe, require, run_id};
 use crate::operator::{self, request};
 use crate::outcome::RigOutcome;
+use crate::progress::{Latest, Progress};
 use crate::{Mode, RigError, RigOptions};
 use crane_config::Config;
 use crane_ipc::{
@@ -135,6 +136,8 @@ pub fn execute(config: &Config, args: &RigOptions) -> Result<RigOutcome, RigErro
             score: Score::new(&config, ticks, scored),
             trajectory,
             sensors: Vec::with_capacity(crane_ipc::channels::TICK_BUFFER),
+            latest: Latest::default(),
+            progress: Progress::new(args.progress, ticks, config.control.period_s),
             last_progress: Instant::now(),
             missed_in_a_row: 0,
         },
@@ -170,6 +173,9 @@ struct Monitor {
     score: Score,
     trajectory: Trajectory,
     sensors: Vec<SensorSample>,
+    /// The newest samples, for the progress line.
+    latest: Latest,
+    progress: Progress,
     last_progress: Instant,
     /// The newest sensor sample's count of ticks in a row without a fresh command.
     missed_in_a_row: u32,
@@ -183,14 +189,25 @@ impl Monitor {
         sensors.clear();
         self.sensor.drain(|s| sensors.push(s))?;
         let score = &mut self.score;
-        self.command.drain(|c| score.command(c))?;
+        let latest = &mut self.latest;
+        self.command.drain(|c| {
+            latest.command = Some(c);
+            score.command(c)
+        })?;
+        if let Some(s) = self.sensors.last() {
+            self.latest.sensor = Some(*s);
+        }
         for s in self.sensors.drain(..) {
             self.missed_in_a_row = s.missed_in_a_row;
             self.score.sensor(s, &mut self.trajectory);
             self.last_progress = Instant::now();
         }
-        let score = &mut self.score;
-        self.verdict.drain(|v| score.verdict(v))?;
+        let (score, latest) = (&mut self.score, &mut self.latest);
+        self.verdict.drain(|v| {
+            latest.verdict = Some(v);
+            score.verdict(v)
+        })?;
+        self.progress.update(&self.latest);
         Ok(())
     }
 }
@@ -575,6 +592,7 @@ impl Session<'_> {
     /// only after both went unanswered), then, once the supervisor has judged the
     /// closing sample, the others. cranectl keeps reading the channels meanwhile.
     fn stop_in_order(&mut self) {
+        self.monitor.progress.finish();
         let monitor = &mut self.monitor;
         let mut poll = || {
             let _ = monitor.poll();

@@ -12,6 +12,7 @@
 //! [`export`].
 
 use crate::RunsError;
+use crate::cell::Cell;
 use crate::codes;
 use crate::columns as col;
 use crate::load::{Run, lifetimes};
@@ -27,8 +28,9 @@ use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-/// Column names and values of one CSV row, kept together so they cannot drift apart.
-pub type Row = Vec<(&'static str, String)>;
+/// Column names and values of one row, kept together so they cannot drift apart: a CSV
+/// row of the export, a message of the MCAP export and of the live view (crane-foxglove).
+pub type Row = Vec<(&'static str, Cell)>;
 
 /// The name of the merged per-tick table.
 pub const TICKS: &str = "ticks";
@@ -65,26 +67,33 @@ impl Context {
         }
     }
 
+    /// The context of a live view that started at the monotonic `start_ns`: one
+    /// lifetime, the diagnostics of `controller`, the channels of this build.
+    pub fn live(start_ns: u64, controller: ControllerKind) -> Self {
+        Context {
+            start_monotonic_ns: start_ns,
+            lifetime_starts_ns: Vec::new(),
+            diagnostics: DiagnosticColumns::of(controller),
+            channel_names: Vec::new(),
+        }
+    }
+
     /// Seconds from the start of the run to the monotonic `stamp_ns` (negative before
-    /// it), in the shortest exact form.
-    fn t_s(&self, stamp_ns: u64) -> String {
+    /// it).
+    fn t_s(&self, stamp_ns: u64) -> Cell {
         let ns = i128::from(stamp_ns) - i128::from(self.start_monotonic_ns);
-        (ns as f64 / 1e9).to_string()
+        Cell::from(ns as f64 / 1e9)
     }
 
     /// The lifetime of the I/O process (1, 2, ...) a monotonic stamp falls in.
-    fn lifetime(&self, stamp_ns: u64) -> String {
-        (self.lifetime_starts_ns.partition_point(|&b| b <= stamp_ns) + 1).to_string()
+    fn lifetime(&self, stamp_ns: u64) -> Cell {
+        Cell::from((self.lifetime_starts_ns.partition_point(|&b| b <= stamp_ns) + 1) as u64)
     }
 }
 
-/// A `seq` that may be "none": an empty cell for the sentinel.
-fn seq_or_empty(seq: u64, none: u64) -> String {
-    if seq == none {
-        String::new()
-    } else {
-        seq.to_string()
-    }
+/// A `seq` that may be "none": a missing value for the sentinel.
+fn seq_or_empty(seq: u64, none: u64) -> Cell {
+    Cell::Integer((seq != none).then_some(seq))
 }
 
 /// The names of [`CommandSample::errors`], `estimates` and `performance_bound` for the
@@ -138,26 +147,26 @@ impl DiagnosticColumns {
 /// `sensor.csv`: what the I/O process measured.
 pub fn sensor_row(cx: &Context, s: &SensorSample) -> Row {
     let truth = s.flags & sensor_flags::TRUTH_VALID != 0;
-    let t = |v: f64| if truth { v.to_string() } else { String::new() };
+    let t = |v: f64| Cell::Number(truth.then_some(v));
     vec![
-        (col::SEQ, s.seq.to_string()),
+        (col::SEQ, Cell::from(s.seq)),
         ("lifetime", cx.lifetime(s.stamp_ns)),
         (col::T_S, cx.t_s(s.stamp_ns)),
-        ("stamp_ns", s.stamp_ns.to_string()),
+        ("stamp_ns", Cell::from(s.stamp_ns)),
         (
             "deadline_ns",
             seq_or_empty(s.deadline_ns, 0), // 0: lockstep, no deadline
         ),
-        (col::X_MEASURED_M, s.x_m.to_string()),
-        (col::V_ESTIMATED_M_PER_S, s.v_m_per_s.to_string()),
-        (col::THETA_MEASURED_RAD, s.theta_rad.to_string()),
+        (col::X_MEASURED_M, Cell::from(s.x_m)),
+        (col::V_ESTIMATED_M_PER_S, Cell::from(s.v_m_per_s)),
+        (col::THETA_MEASURED_RAD, Cell::from(s.theta_rad)),
         (
             col::OMEGA_ESTIMATED_RAD_PER_S,
-            s.omega_rad_per_s.to_string(),
+            Cell::from(s.omega_rad_per_s),
         ),
-        ("position_counts", s.position_counts.to_string()),
-        ("angle_counts", s.angle_counts.to_string()),
-        ("applied_force_n", s.applied_force_n.to_string()),
+        ("position_counts", Cell::from(s.position_counts)),
+        ("angle_counts", Cell::from(s.angle_counts)),
+        ("applied_force_n", Cell::from(s.applied_force_n)),
         (
             "applied_command_seq",
             seq_or_empty(s.applied_command_seq, NO_COMMAND),
@@ -166,9 +175,12 @@ pub fn sensor_row(cx: &Context, s: &SensorSample) -> Row {
         (col::V_TRUE_M_PER_S, t(s.truth[1])),
         (col::THETA_TRUE_RAD, t(s.truth[2])),
         (col::OMEGA_TRUE_RAD_PER_S, t(s.truth[3])),
-        ("flags", codes::flags(s.flags, &codes::SENSOR_FLAGS)),
-        ("flags_raw", s.flags.to_string()),
-        ("missed_in_a_row", s.missed_in_a_row.to_string()),
+        (
+            "flags",
+            Cell::Text(codes::flags(s.flags, &codes::SENSOR_FLAGS)),
+        ),
+        ("flags_raw", Cell::from(s.flags)),
+        ("missed_in_a_row", Cell::from(s.missed_in_a_row)),
     ]
 }
 
@@ -176,40 +188,43 @@ pub fn sensor_row(cx: &Context, s: &SensorSample) -> Row {
 pub fn command_row(cx: &Context, c: &CommandSample) -> Row {
     let d = &cx.diagnostics;
     let mut row = vec![
-        (col::SEQ, c.seq.to_string()),
+        (col::SEQ, Cell::from(c.seq)),
         ("lifetime", cx.lifetime(c.sensor_stamp_ns)),
         (col::T_S, cx.t_s(c.sensor_stamp_ns)),
-        ("stamp_ns", c.stamp_ns.to_string()),
-        ("sensor_stamp_ns", c.sensor_stamp_ns.to_string()),
-        (col::FORCE_N, c.force_n.to_string()),
-        (col::RAW_FORCE_N, c.raw_force_n.to_string()),
+        ("stamp_ns", Cell::from(c.stamp_ns)),
+        ("sensor_stamp_ns", Cell::from(c.sensor_stamp_ns)),
+        (col::FORCE_N, Cell::from(c.force_n)),
+        (col::RAW_FORCE_N, Cell::from(c.raw_force_n)),
         (
             col::SATURATED,
-            (c.flags & command_flags::SATURATED != 0).to_string(),
+            Cell::from(c.flags & command_flags::SATURATED != 0),
         ),
-        ("target_m", c.target_m.to_string()),
-        (col::FEEDFORWARD_N, c.feedforward_n.to_string()),
-        (col::SLIDING_SURFACE, c.sliding_surface.to_string()),
+        ("target_m", Cell::from(c.target_m)),
+        (col::FEEDFORWARD_N, Cell::from(c.feedforward_n)),
+        (col::SLIDING_SURFACE, Cell::from(c.sliding_surface)),
     ];
     row.extend(
         d.errors
             .iter()
             .zip(c.errors)
-            .map(|(n, v)| (*n, v.to_string())),
+            .map(|(n, v)| (*n, Cell::from(v))),
     );
     row.extend(
         d.estimates
             .iter()
             .zip(c.estimates)
-            .map(|(n, v)| (*n, v.to_string())),
+            .map(|(n, v)| (*n, Cell::from(v))),
     );
     if let Some(n) = d.performance_bound {
-        row.push((n, c.performance_bound.to_string()));
+        row.push((n, Cell::from(c.performance_bound)));
     }
     row.extend([
-        ("compute_ns", c.compute_ns.to_string()),
-        ("flags", codes::flags(c.flags, &codes::COMMAND_FLAGS)),
-        ("flags_raw", c.flags.to_string()),
+        ("compute_ns", Cell::from(c.compute_ns)),
+        (
+            "flags",
+            Cell::Text(codes::flags(c.flags, &codes::COMMAND_FLAGS)),
+        ),
+        ("flags_raw", Cell::from(c.flags)),
     ]);
     row
 }
@@ -217,61 +232,57 @@ pub fn command_row(cx: &Context, c: &CommandSample) -> Row {
 /// `supervisor.csv`: the verdicts.
 pub fn verdict_row(cx: &Context, v: &SupervisorSample) -> Row {
     vec![
-        (col::SEQ, v.seq.to_string()),
+        (col::SEQ, Cell::from(v.seq)),
         ("lifetime", cx.lifetime(v.stamp_ns)),
         (col::T_S, cx.t_s(v.stamp_ns)),
-        ("stamp_ns", v.stamp_ns.to_string()),
-        ("state", codes::state(v.state).into_owned()),
-        ("reason", codes::reason(v.reason).into_owned()),
-        ("value", v.value.to_string()),
-        ("limit", v.limit.to_string()),
-        ("trips", v.trips.to_string()),
+        ("stamp_ns", Cell::from(v.stamp_ns)),
+        ("state", codes::state(v.state).into()),
+        ("reason", codes::reason(v.reason).into()),
+        ("value", Cell::from(v.value)),
+        ("limit", Cell::from(v.limit)),
+        ("trips", Cell::from(v.trips)),
         ("trip_seq", seq_or_empty(v.trip_seq, NO_TICK)),
-        ("last_reason", codes::reason(v.last_reason).into_owned()),
-        ("last_value", v.last_value.to_string()),
-        ("last_limit", v.last_limit.to_string()),
-        ("refusal", codes::reason(v.refusal).into_owned()),
-        ("refusal_value", v.refusal_value.to_string()),
-        ("refusal_limit", v.refusal_limit.to_string()),
-        ("resets", v.resets.to_string()),
-        ("refusals", v.refusals.to_string()),
-        ("verdict", codes::reason(v.verdict).into_owned()),
-        ("estops", v.estops.to_string()),
-        ("eq15_warnings", v.warnings.to_string()),
-        ("eq15_warning", codes::reason(v.warning).into_owned()),
+        ("last_reason", codes::reason(v.last_reason).into()),
+        ("last_value", Cell::from(v.last_value)),
+        ("last_limit", Cell::from(v.last_limit)),
+        ("refusal", codes::reason(v.refusal).into()),
+        ("refusal_value", Cell::from(v.refusal_value)),
+        ("refusal_limit", Cell::from(v.refusal_limit)),
+        ("resets", Cell::from(v.resets)),
+        ("refusals", Cell::from(v.refusals)),
+        ("verdict", codes::reason(v.verdict).into()),
+        ("estops", Cell::from(v.estops)),
+        ("eq15_warnings", Cell::from(v.warnings)),
+        ("eq15_warning", codes::reason(v.warning).into()),
     ]
 }
 
 /// `setpoint.csv`: the targets sent.
 pub fn setpoint_row(cx: &Context, s: &SetpointSample) -> Row {
     vec![
-        (col::SEQ, s.seq.to_string()),
+        (col::SEQ, Cell::from(s.seq)),
         (col::T_S, cx.t_s(s.stamp_ns)),
-        ("stamp_ns", s.stamp_ns.to_string()),
-        ("target_m", s.target_m.to_string()),
+        ("stamp_ns", Cell::from(s.stamp_ns)),
+        ("target_m", Cell::from(s.target_m)),
         ("sender_pid", pid_or_empty(s.sender_pid)),
     ]
 }
 
 /// A sender's pid: empty when not known (0: a record of version 1).
-fn pid_or_empty(pid: u32) -> String {
-    if pid == 0 {
-        String::new()
-    } else {
-        pid.to_string()
-    }
+fn pid_or_empty(pid: u32) -> Cell {
+    Cell::Integer((pid != 0).then_some(u64::from(pid)))
 }
 
 /// `request.csv`: the operator requests.
 pub fn request_row(cx: &Context, q: &RequestSample) -> Row {
     vec![
-        (col::SEQ, q.seq.to_string()),
+        (col::SEQ, Cell::from(q.seq)),
         (col::T_S, cx.t_s(q.stamp_ns)),
-        ("stamp_ns", q.stamp_ns.to_string()),
-        ("kind", codes::request_kind(q.kind).into_owned()),
+        ("stamp_ns", Cell::from(q.stamp_ns)),
+        ("kind", codes::request_kind(q.kind).into()),
         (
             "target_process",
-            codes::target_process(q.target_process).into_owned(),
+            codes::target_process(q.target_process).into(),
         ),
         ("sender_pid", pid_or_empty(q.sender_pid)),
     ]
@@ -281,41 +292,31 @@ pub fn request_row(cx: &Context, q: &RequestSample) -> Row {
 /// request, for whom; the refused ones with why.
 pub fn action_row(cx: &Context, a: &ActionSample) -> Row {
     let refused = a.outcome == Outcome::Refused.code();
-    let number = |v: f64| {
-        if refused {
-            v.to_string()
-        } else {
-            String::new()
-        }
-    };
+    let number = |v: f64| Cell::Number(refused.then_some(v));
     vec![
-        (col::SEQ, a.seq.to_string()),
+        (col::SEQ, Cell::from(a.seq)),
         (col::T_S, cx.t_s(a.stamp_ns)),
-        ("stamp_ns", a.stamp_ns.to_string()),
-        ("kind", codes::action_kind(a.kind).into_owned()),
-        ("answered_by", codes::process(a.by).into_owned()),
+        ("stamp_ns", Cell::from(a.stamp_ns)),
+        ("kind", codes::action_kind(a.kind).into()),
+        ("answered_by", codes::process(a.by).into()),
         ("sender_pid", pid_or_empty(a.sender_pid)),
-        ("request_seq", a.request_seq.to_string()),
+        ("request_seq", Cell::from(a.request_seq)),
         ("request_t_s", cx.t_s(a.request_stamp_ns)),
         ("tick", seq_or_empty(a.tick, NO_TICK)),
         (
             "target_m",
-            if a.kind == ActionKind::Move.code() {
-                a.target_m.to_string()
-            } else {
-                String::new()
-            },
+            Cell::Number((a.kind == ActionKind::Move.code()).then_some(a.target_m)),
         ),
-        ("outcome", codes::outcome(a.outcome).into_owned()),
-        ("reason", codes::reason(a.reason).into_owned()),
+        ("outcome", codes::outcome(a.outcome).into()),
+        ("reason", codes::reason(a.reason).into()),
         ("value", number(a.value)),
         ("limit", number(a.limit)),
         (
             "supervisor_state",
             if a.state == NO_STATE {
-                String::new()
+                Cell::Text(String::new())
             } else {
-                codes::state(a.state).into_owned()
+                codes::state(a.state).into()
             },
         ),
     ]
@@ -324,15 +325,15 @@ pub fn action_row(cx: &Context, a: &ActionSample) -> Row {
 /// `status.csv`: the processes' counters and timing.
 pub fn status_row(cx: &Context, s: &StatusSample) -> Row {
     let mut row = vec![
-        ("process", codes::process(s.process).into_owned()),
-        ("pid", s.pid.to_string()),
+        ("process", codes::process(s.process).into()),
+        ("pid", Cell::from(s.pid)),
         (col::T_S, cx.t_s(s.stamp_ns)),
-        ("stamp_ns", s.stamp_ns.to_string()),
-        ("ticks", s.ticks.to_string()),
-        ("overruns", s.overruns.to_string()),
-        ("missed", s.missed.to_string()),
-        ("policy", codes::policy(s.policy).into_owned()),
-        ("priority", s.priority.to_string()),
+        ("stamp_ns", Cell::from(s.stamp_ns)),
+        ("ticks", Cell::from(s.ticks)),
+        ("overruns", Cell::from(s.overruns)),
+        ("missed", Cell::from(s.missed)),
+        ("policy", codes::policy(s.policy).into()),
+        ("priority", Cell::from(s.priority)),
     ];
     const NAMES: [[&str; 5]; 3] = [
         [
@@ -362,7 +363,7 @@ pub fn status_row(cx: &Context, s: &StatusSample) -> Row {
             names
                 .iter()
                 .zip([p.count, p.p50_ns, p.p99_ns, p.p999_ns, p.max_ns])
-                .map(|(n, v)| (*n, v.to_string())),
+                .map(|(n, v)| (*n, Cell::from(v))),
         );
     }
     row
@@ -386,17 +387,15 @@ pub fn gap_row(cx: &Context, g: &Gap) -> Row {
         .channel_names
         .iter()
         .find(|(id, _)| *id == r.channel)
-        .map_or_else(|| format!("unknown-{}", r.channel), |(_, n)| n.clone());
+        .map_or_else(|| format!("unknown-{}", r.channel), |(_, n)| n.clone())
+        .into();
     vec![
         ("channel", channel),
-        ("from_seq", r.from_seq.to_string()),
-        ("to_seq", r.to_seq.to_string()),
-        ("lost", r.lost().to_string()),
-        ("offset", g.offset.to_string()),
-        (
-            "offset_in_block",
-            g.in_block.map_or_else(String::new, |o| o.to_string()),
-        ),
+        ("from_seq", Cell::from(r.from_seq)),
+        ("to_seq", Cell::from(r.to_seq)),
+        ("lost", Cell::from(r.lost())),
+        ("offset", Cell::from(g.offset)),
+        ("offset_in_block", Cell::Integer(g.in_block)),
     ]
 }
 
@@ -407,7 +406,7 @@ fn part(
     present: bool,
     skip: &[&str],
     rename: &[(&str, &'static str)],
-) -> impl Iterator<Item = (&'static str, String)> {
+) -> impl Iterator<Item = (&'static str, Cell)> {
     let skip: Vec<&str> = skip.to_vec();
     let rename: Vec<(&str, &'static str)> = rename.to_vec();
     row.into_iter()
@@ -417,7 +416,7 @@ fn part(
                 .iter()
                 .find(|(from, _)| *from == n)
                 .map_or(n, |r| r.1);
-            (name, if present { v } else { String::new() })
+            (name, if present { v } else { v.missing() })
         })
 }
 
@@ -439,8 +438,8 @@ pub fn tick_row(
         .unwrap_or(cx.start_monotonic_ns);
     let common = [col::SEQ, "lifetime", col::T_S];
     let mut row: Row = vec![
-        (col::SEQ, seq.to_string()),
-        ("lifetime", lifetime.to_string()),
+        (col::SEQ, Cell::from(seq)),
+        ("lifetime", Cell::from(lifetime as u64)),
         (col::T_S, cx.t_s(stamp)),
     ];
     row.extend(part(
@@ -483,7 +482,7 @@ fn write_rows<W: Write>(
     let mut n = 0;
     for row in rows {
         debug_assert!(row.iter().map(|c| c.0).eq(header.iter().map(|c| c.0)));
-        w.write_record(row.iter().map(|(_, v)| v.as_str()))?;
+        w.write_record(row.iter().map(|(_, v)| v.to_string()))?;
         n += 1;
     }
     w.flush()?;
@@ -722,8 +721,8 @@ mod tests {
         }
     }
 
-    fn cell<'a>(row: &'a Row, name: &str) -> &'a str {
-        &row.iter().find(|c| c.0 == name).expect(name).1
+    fn cell(row: &Row, name: &str) -> String {
+        row.iter().find(|c| c.0 == name).expect(name).1.to_string()
     }
 
     #[test]
@@ -759,7 +758,7 @@ mod tests {
         assert!(row.iter().any(|c| c.0 == "funnel_rho_m"));
         assert!(!row.iter().any(|c| c.0.starts_with("estimate_")));
         for (_, v) in row {
-            assert_ne!(v, u64::MAX.to_string());
+            assert_ne!(v.to_string(), u64::MAX.to_string());
         }
     }
 

@@ -15,6 +15,7 @@
 //! a warning on stderr when a move's time-optimal reference cannot be computed
 //! ([`optimal::score`]): the move is still scored, without that figure.
 
+pub mod cell;
 pub mod codes;
 pub mod columns;
 mod error;

@@ -103,9 +103,11 @@ pub enum Command {
     /// start of the run, units in the column names, codes and flags as names and empty
     /// cells for none; run.json (run id, host, revision, controller, start, records and
     /// gaps per channel, end note) and config.toml (the effective configuration).
-    /// Columns: docs/run-file.md, "Export files".
+    /// Columns: docs/run-file.md, "Export files". With --mcap, an MCAP file with one
+    /// topic per channel (JSON messages of the same columns, JSON schemas), which
+    /// Foxglove and PlotJuggler open (docs/watching.md).
     ///
-    /// Example: cranectl export runs/20261215T001600Z-ab12cd34.cranerun --csv out/
+    /// Example: cranectl export runs/20261215T001600Z-ab12cd34.cranerun --csv out/ --mcap run.mcap
     Export(ExportArgs),
     /// The metrics, timing, gaps and supervisor trips of a run file; --plot draws x,
     /// theta, u, the eq. (15) bounds and the supervisor state.
@@ -473,6 +475,7 @@ pub struct DoctorArgs {
 }
 
 #[derive(Debug, Args)]
+#[command(group(clap::ArgGroup::new("format").required(true).multiple(true).args(["csv", "mcap"])))]
 pub struct ExportArgs {
     /// The run file.
     #[arg(value_name = "RUN")]
@@ -480,7 +483,11 @@ pub struct ExportArgs {
     /// Directory for the CSV files (created if missing); `-`: only the merged per-tick
     /// table, on standard output.
     #[arg(long, value_name = "DIR")]
-    pub csv: PathBuf,
+    pub csv: Option<PathBuf>,
+    /// An MCAP file for Foxglove and PlotJuggler, with the live view's topics and
+    /// schemas (docs/watching.md); an existing file is refused.
+    #[arg(long, value_name = "FILE")]
+    pub mcap: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]

@@ -156,7 +156,7 @@ fn run(cli: Cli) -> Result<(), Failure> {
         Command::Status(args) => operate::status(&args),
         Command::Estop(args) => safety::estop(&args),
         Command::Reset(args) => safety::reset(&args),
-        Command::Export(args) => runs::export(&args.run, &args.csv),
+        Command::Export(args) => runs::export(&args.run, args.csv.as_deref(), args.mcap.as_deref()),
         Command::Report(args) => runs::report(&args.run, args.plot.as_deref(), args.json),
         Command::Gts {
             command: cli::GtsCommand::Probe(args),

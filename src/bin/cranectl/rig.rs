@@ -9,7 +9,7 @@ use crane_config::Config;
 use crane_rig::outcome::{bench_table, header, run_file_lines, timing_table};
 use crane_rig::{BenchResult, Mode, RigOptions, RigOutcome};
 use crane_runs::summary;
-use std::io::Write;
+use std::io::{IsTerminal, Write};
 
 /// Write to stdout, ignoring a closed one (the terminal hung up: SIGHUP).
 fn emit(text: &str) {
@@ -118,6 +118,8 @@ fn execute(
         arm: args.arm,
         no_log: !log.on,
         log_dir: log.dir,
+        // The line is for a person watching: never in JSON output or a captured stderr.
+        progress: !args.json && std::io::stderr().is_terminal(),
     };
     let outcome = crane_rig::execute(&config, &options)?;
     if let Some((path, rows)) = &outcome.trajectory

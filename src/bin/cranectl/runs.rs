@@ -15,8 +15,37 @@ fn load(path: &Path) -> Result<Run, Failure> {
 }
 
 /// `cranectl export RUN --csv DIR`; `--csv -`: the merged per-tick table on stdout.
-pub fn export(run: &Path, dir: &Path) -> Result<(), Failure> {
+pub fn export(run: &Path, csv: Option<&Path>, mcap: Option<&Path>) -> Result<(), Failure> {
     let run = load(run)?;
+    // The MCAP first: with `--csv -` standard output is the table's alone.
+    if let Some(file) = mcap {
+        if file.exists() {
+            return Err(Failure::Input(format!(
+                "--mcap {}: the file exists; remove it or name another",
+                file.display()
+            )));
+        }
+        let written = crane_foxglove::mcap::write(&run, file).map_err(Failure::runtime)?;
+        let counts: Vec<String> = written
+            .messages
+            .iter()
+            .map(|(topic, n)| format!("{topic} {n}"))
+            .collect();
+        let line = format!(
+            "{} ({} messages: {})",
+            file.display(),
+            written.total(),
+            counts.join(", ")
+        );
+        if csv.is_some_and(crane_runs::trajectory::is_stdout) {
+            eprintln!("{line}");
+        } else {
+            println!("{line}");
+        }
+    }
+    let Some(dir) = csv else {
+        return Ok(());
+    };
     if crane_runs::trajectory::is_stdout(dir) {
         let stdout = std::io::stdout().lock();
         export::write_ticks(&run, std::io::BufWriter::new(stdout))
