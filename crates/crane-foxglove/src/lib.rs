@@ -313,3 +313,49 @@ mod tests {
         assert_eq!(early.unix_ns(0), 0);
     }
 }
+
+#[cfg(test)]
+mod layout {
+    //! The saved Foxglove layout of docs/watching.md names only fields the topics have.
+    use super::*;
+    use crane_config::ControllerKind;
+
+    const LAYOUT: &str = include_str!("../../../docs/foxglove-layout.json");
+
+    /// Every string value of `v` that looks like a message path (`/topic.field`) or a
+    /// topic (`/topic`).
+    fn paths(v: &Value, out: &mut Vec<String>) {
+        match v {
+            Value::String(s) if s.starts_with('/') => out.push(s.clone()),
+            Value::Array(a) => a.iter().for_each(|x| paths(x, out)),
+            Value::Object(o) => o.values().for_each(|x| paths(x, out)),
+            _ => {}
+        }
+    }
+
+    #[test]
+    fn the_saved_layout_names_real_topics_and_fields() {
+        let layout: Value = serde_json::from_str(LAYOUT).expect("the layout is JSON");
+        let cx = export::Context::live(0, ControllerKind::PlannedTracking);
+        let rows: Vec<(&str, Row)> = vec![
+            ("sensor", export::sensor_row(&cx, &SensorSample::default())),
+            ("command", export::command_row(&cx, &CommandSample::default())),
+            ("supervisor", export::verdict_row(&cx, &SupervisorSample::default())),
+            ("action", export::action_row(&cx, &ActionSample::default())),
+        ];
+        let mut found = Vec::new();
+        paths(&layout["configById"], &mut found);
+        assert!(found.len() >= 8, "{found:?}");
+        for path in found {
+            let (topic_name, field) = match path[1..].split_once('.') {
+                Some((t, f)) => (t, Some(f)),
+                None => (&path[1..], None),
+            };
+            assert!(TOPICS.contains(&topic_name), "{path}: no such topic");
+            if let Some(field) = field {
+                let row = &rows.iter().find(|(t, _)| *t == topic_name).expect(&path).1;
+                assert!(row.iter().any(|(n, _)| *n == field), "{path}: no such field");
+            }
+        }
+    }
+}
