@@ -37,6 +37,13 @@ impl Limits {
     pub fn x4_limit(&self) -> f64 {
         self.x4_margin * (self.gravity_m_per_s2.powi(3) / self.rope_length_m).sqrt()
     }
+
+    /// The paper's `x4 = g theta_dot / cos^2 theta` (eq. 17's left side), m/s^3, from the
+    /// swing angle and rate.
+    pub fn x4(&self, theta_rad: f64, omega_rad_per_s: f64) -> f64 {
+        let cos = theta_rad.cos();
+        self.gravity_m_per_s2 * omega_rad_per_s / (cos * cos)
+    }
 }
 
 /// What the supervisor knows at tick `seq`.
@@ -190,8 +197,7 @@ impl Envelope {
         if !within(o.theta_rad.abs(), 0.0, max_swing_rad) {
             return out(Check::Swing, o.theta_rad, max_swing_rad);
         }
-        let cos = o.theta_rad.cos();
-        let x4 = l.gravity_m_per_s2 * o.omega_rad_per_s / (cos * cos);
+        let x4 = l.x4(o.theta_rad, o.omega_rad_per_s);
         let x4_limit = l.x4_limit();
         if !(x4.abs() < x4_limit) {
             return out(Check::X4, x4, x4_limit);

@@ -70,57 +70,89 @@ struct CommandView {
     flags: u32,
 }
 
+/// The rig on a prefix as its observers see it (`status`, the monitor): subscriptions
+/// to the per-tick channels and to the processes' status answers, and a publisher of
+/// report requests, all through observer slots (the safety chain's stay reserved).
+pub struct Observed {
+    /// `sensor`.
+    pub sensor: crane_ipc::Sub<SensorSample>,
+    /// `command`.
+    pub command: crane_ipc::Sub<CommandSample>,
+    /// `supervisor`.
+    pub verdict: crane_ipc::Sub<SupervisorSample>,
+    /// `status`: the answers to report requests.
+    pub status: crane_ipc::Sub<StatusSample>,
+    request: crane_ipc::Pub<RequestSample>,
+    /// The rig's node.
+    pub rig: Rig,
+}
+
+impl Observed {
+    /// Join the rig on `prefix` as the observer `process`, keeping up to `tick_buffer`
+    /// samples of each per-tick channel.
+    pub fn open(prefix: &str, process: &str, tick_buffer: usize) -> Result<Self, RigError> {
+        let (rig, _) = Rig::open(prefix, process)?;
+        Ok(Observed {
+            sensor: rig.sensor()?.observer(tick_buffer)?,
+            command: rig.command()?.observer(tick_buffer)?,
+            verdict: rig.supervisor()?.observer(tick_buffer)?,
+            status: rig
+                .status()?
+                .observer(crane_ipc::channels::STATUS.max_buffer)?,
+            request: rig.request()?.observer_publisher(&rig)?,
+            rig,
+        })
+    }
+
+    /// Ask every process for its counters and timing percentiles: the answers come on
+    /// [`Observed::status`].
+    pub fn ask_for_reports(&self) -> Result<(), RigError> {
+        self.request.send(RequestSample::new(
+            RequestKind::Report,
+            None,
+            monotonic_ns(),
+        ))?;
+        Ok(())
+    }
+}
+
 /// The rig on a prefix, opened once for any number of snapshots (`status --watch`).
 pub struct Watcher {
     prefix: String,
-    sensor: crane_ipc::Sub<SensorSample>,
-    command: crane_ipc::Sub<CommandSample>,
-    verdict: crane_ipc::Sub<SupervisorSample>,
-    status: crane_ipc::Sub<StatusSample>,
-    request: crane_ipc::Pub<RequestSample>,
-    rig: Rig,
+    rig: Observed,
 }
 
 impl Watcher {
     /// Join the rig on `prefix` as an observer.
     pub fn open(prefix: String) -> Result<Self, RigError> {
-        let (rig, _) = Rig::open(&prefix, "cranectl-status")?;
         Ok(Watcher {
-            sensor: rig.sensor()?.observer(4)?,
-            command: rig.command()?.observer(4)?,
-            verdict: rig.supervisor()?.observer(4)?,
-            status: rig.status()?.observer(64)?,
-            request: rig.request()?.observer_publisher(&rig)?,
+            rig: Observed::open(&prefix, "cranectl-status", 4)?,
             prefix,
-            rig,
         })
     }
 
     /// One snapshot: what is left from before is dropped, every process is asked for
     /// its counters, and the channels are listened to for [`WINDOW`].
     pub fn snapshot(&self) -> Result<Status, RigError> {
-        self.sensor.drain(|_| ())?;
-        self.command.drain(|_| ())?;
-        self.verdict.drain(|_| ())?;
-        self.status.drain(|_| ())?;
-        self.request.send(RequestSample::new(
-            RequestKind::Report,
-            None,
-            monotonic_ns(),
-        ))?;
+        let r = &self.rig;
+        r.sensor.drain(|_| ())?;
+        r.command.drain(|_| ())?;
+        r.verdict.drain(|_| ())?;
+        r.status.drain(|_| ())?;
+        r.ask_for_reports()?;
         let mut last_sensor: Option<SensorSample> = None;
         let mut last_command: Option<CommandSample> = None;
         let mut last_verdict: Option<SupervisorSample> = None;
         let mut answers: Vec<StatusSample> = Vec::new();
         let until = Instant::now() + WINDOW;
         while Instant::now() < until {
-            self.sensor.drain(|s| last_sensor = Some(s))?;
-            self.command.drain(|c| last_command = Some(c))?;
-            self.verdict.drain(|v| last_verdict = Some(v))?;
-            self.status.drain(|s| answers.push(s))?;
+            r.sensor.drain(|s| last_sensor = Some(s))?;
+            r.command.drain(|c| last_command = Some(c))?;
+            r.verdict.drain(|v| last_verdict = Some(v))?;
+            r.status.drain(|s| answers.push(s))?;
             std::thread::sleep(Duration::from_millis(5));
         }
-        let processes = self
+        let processes = r
             .rig
             .alive_processes()
             .into_iter()
