@@ -32,6 +32,10 @@ pub enum RigError {
         #[source]
         source: std::io::Error,
     },
+    /// The monitor's terminal (raw mode, the alternate screen, drawing, reading keys)
+    /// failed.
+    #[error("the terminal failed: {0}")]
+    Terminal(#[source] std::io::Error),
     /// The signal handlers that stop the rig in order could not be installed.
     #[error(transparent)]
     Signals(#[from] crane_tick::ShutdownError),
@@ -47,6 +51,7 @@ impl RigError {
             | RigError::Ipc(_)
             | RigError::Port(_)
             | RigError::Spawn { .. }
+            | RigError::Terminal(_)
             | RigError::Signals(_) => false,
         }
     }

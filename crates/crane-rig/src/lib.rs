@@ -7,7 +7,9 @@
 //!   (`crane_runs::Score`), the outcome ([`outcome`]) with its text for people;
 //! - [`operator`]: the operator protocol `move`, `estop` and `reset` speak to a running
 //!   rig;
-//! - [`status`]: `status` and `status --watch`, snapshots of a running rig.
+//! - [`status`]: `status` and `status --watch`, snapshots of a running rig;
+//! - [`monitor`]: `monitor`, a terminal view of a running rig (charts, the supervisor's
+//!   state, counters, timing) with the e-stop, reset and move keys.
 //!
 //! It prints only the notes an operator needs while a run goes on (on stderr); results
 //! come back as data with a text form, and failures as [`RigError`].
@@ -15,6 +17,7 @@
 pub mod children;
 mod error;
 mod launch;
+pub mod monitor;
 pub mod operator;
 pub mod outcome;
 pub mod session;
