@@ -93,6 +93,20 @@ pub enum Command {
     ///
     /// Example: cranectl status --watch
     Status(StatusArgs),
+    /// Watch a running rig on this terminal: x with its target x_d, the swing theta,
+    /// the force u and x4 as charts over the last 10 s with the envelope's limits as
+    /// lines; the supervisor's state, big and coloured, with the trip reason; the
+    /// counters (ticks, overruns, late and missed commands, the gaps this monitor sees)
+    /// and each process's tick-timing percentiles. Redrawn at 20 Hz.
+    ///
+    /// Keys: Space or e e-stop (always, even while typing a target), r reset, m move
+    /// (type the target in metres, Enter; checked against the rail as `cranectl move`
+    /// checks it), q or Esc quit. It only subscribes, through observer slots, and never
+    /// slows the rig. --capture follows the rig for a while without a terminal and
+    /// prints one frame as text.
+    ///
+    /// Example: cranectl monitor --prefix crane
+    Monitor(MonitorArgs),
     /// Trip the supervisor at once (from any terminal): the I/O process goes to its safe
     /// state and stays there until `cranectl reset`.
     ///
@@ -407,6 +421,36 @@ pub struct StatusArgs {
     /// pipe or file, each snapshot after the last, below a separator line).
     #[arg(long)]
     pub watch: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct MonitorArgs {
+    #[command(flatten)]
+    pub rig: RigSelect,
+    /// Headless: follow the rig for this many seconds without a terminal, then print
+    /// the frame it would show, as plain text, and exit.
+    #[arg(long, value_name = "SECONDS",
+          value_parser = clap::value_parser!(u64).range(1..=3600))]
+    pub capture: Option<u64>,
+    /// The size of the --capture frame, columns x rows.
+    #[arg(long, value_name = "COLSxROWS", default_value = "120x36", requires = "capture",
+          value_parser = frame_size)]
+    pub size: (u16, u16),
+}
+
+/// `COLSxROWS`, each at least 60 x 20 (smaller leaves no room for the charts).
+fn frame_size(text: &str) -> Result<(u16, u16), String> {
+    let (cols, rows) = text
+        .split_once('x')
+        .ok_or_else(|| format!("{text:?}: expected COLSxROWS, e.g. 120x36"))?;
+    let parse = |n: &str, least: u16, what: &str| {
+        n.trim()
+            .parse::<u16>()
+            .ok()
+            .filter(|n| *n >= least)
+            .ok_or_else(|| format!("{text:?}: {what} must be a whole number from {least}"))
+    };
+    Ok((parse(cols, 60, "columns")?, parse(rows, 20, "rows")?))
 }
 
 /// Which running rig a command talks to.

@@ -11,6 +11,7 @@ mod doctor;
 mod gts;
 mod install;
 mod limit;
+mod monitor;
 mod moves;
 mod operate;
 mod rig;
@@ -101,6 +102,7 @@ fn drives_a_rig(command: &Command) -> bool {
             | Command::Move(_)
             | Command::Estop(_)
             | Command::Reset(_)
+            | Command::Monitor(_)
             | Command::Install(_)
             | Command::Uninstall(_)
     )
@@ -154,6 +156,7 @@ fn run(cli: Cli) -> Result<(), Failure> {
         }
         Command::Move(args) => operate::move_to(&args),
         Command::Status(args) => operate::status(&args),
+        Command::Monitor(args) => monitor::run(&args),
         Command::Estop(args) => safety::estop(&args),
         Command::Reset(args) => safety::reset(&args),
         Command::Export(args) => runs::export(&args.run, &args.csv),

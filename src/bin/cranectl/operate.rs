@@ -21,7 +21,7 @@ pub fn prefix(rig: &RigSelect) -> Result<String, Failure> {
 }
 
 /// The rig's prefix and its configuration.
-fn selected(rig: &RigSelect) -> Result<(String, crane_config::Config), Failure> {
+pub fn selected(rig: &RigSelect) -> Result<(String, crane_config::Config), Failure> {
     let config = crate::load(rig.config.as_deref())?;
     let prefix = rig
         .prefix
