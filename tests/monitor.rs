@@ -39,14 +39,15 @@ fn moving(test: &str, duration: &str) -> (String, Watch, Procs) {
     let watch = Watch::new(&p);
     let mut procs = Procs::default();
     lockstep_run(&mut procs, &p, duration);
-    assert!(
-        until(Duration::from_secs(60), || watch
-            .commands()
-            .iter()
-            .any(|c| c.target_m == 0.4)),
-        "the run never began its move"
-    );
+    assert!(heads_for(&watch, 0.4), "the run never began its move");
     (p, watch, procs)
+}
+
+/// Whether the controller's commands head for `target_m` within a minute.
+fn heads_for(watch: &Watch, target_m: f64) -> bool {
+    until(Duration::from_secs(60), || {
+        watch.commands().iter().any(|c| c.target_m == target_m)
+    })
 }
 
 #[test]
@@ -112,7 +113,7 @@ fn monitor_on_a_terminal(p: &str) -> Child {
 }
 
 #[test]
-fn on_a_terminal_the_e_stop_key_trips_the_supervisor_and_q_quits() {
+fn on_a_terminal_the_keys_e_stop_reset_and_move_the_rig_and_q_quits() {
     let _one = one_rig_at_a_time();
     let (p, watch, _run) = moving("monitor-keys", "3000");
 
@@ -139,8 +140,11 @@ fn on_a_terminal_the_e_stop_key_trips_the_supervisor_and_q_quits() {
     );
     std::thread::sleep(Duration::from_secs(1));
     watch.verdicts();
-    keys.write_all(b"e").unwrap();
-    keys.flush().unwrap();
+    let mut press = |k: &[u8]| {
+        keys.write_all(k).unwrap();
+        keys.flush().unwrap();
+    };
+    press(b"e");
     assert!(
         until(Duration::from_secs(30), || watch
             .verdicts()
@@ -151,8 +155,30 @@ fn on_a_terminal_the_e_stop_key_trips_the_supervisor_and_q_quits() {
     let status = ok(&cranectl(&["status", "--prefix", &p]));
     assert!(status.contains("TRIPPED, operator e-stop"), "{status}");
 
-    keys.write_all(b"q").unwrap();
-    keys.flush().unwrap();
+    // r re-arms once the crane is at rest (asked again while the supervisor refuses).
+    assert!(
+        until(Duration::from_secs(30), || {
+            press(b"r");
+            until(Duration::from_secs(2), || {
+                watch.verdicts().iter().any(|v| v.permits_force())
+            })
+        }),
+        "the reset key never re-armed the supervisor"
+    );
+    // m asks for the target; Enter sends it as `cranectl move` would.
+    press(b"m0.2\r");
+    assert!(
+        heads_for(&watch, 0.2),
+        "the controller never took the target typed"
+    );
+    // A target beyond the rail is refused before it is sent, and said.
+    press(b"m5\r");
+    std::thread::sleep(Duration::from_secs(1));
+    assert!(
+        watch.commands().iter().all(|c| c.target_m != 5.0),
+        "a target beyond the rail was sent"
+    );
+    press(b"q");
     assert!(
         until(Duration::from_secs(30), || matches!(
             monitor.try_wait(),
@@ -164,7 +190,23 @@ fn on_a_terminal_the_e_stop_key_trips_the_supervisor_and_q_quits() {
     reader.join().unwrap();
     let screen = String::from_utf8_lossy(&screen.lock().unwrap()).into_owned();
     assert!(status.success(), "{status:?}\n{screen}");
-    // It showed the trip, and said how the e-stop went once the terminal was restored.
+    // It showed the trip, and once the terminal was restored it listed the answers to
+    // its requests (the refusal with the rail's limits among them).
     assert!(screen.contains("TRIPPED"), "{screen}");
-    assert!(screen.contains("e-stop confirmed"), "{screen}");
+    let said: Vec<&str> = screen
+        .lines()
+        // (the first after the escapes that restore the terminal)
+        .filter_map(|l| l.split_once("monitor: ").map(|(_, said)| said.trim()))
+        .collect();
+    for answer in [
+        "e-stop confirmed: the supervisor is TRIPPED",
+        "reset accepted at tick",
+        "target 0.2 m taken by the controller",
+        "move to 5 m: target 5 m is outside the rail: supervisor.rail_min_m = -0.1 m",
+    ] {
+        assert!(
+            said.iter().any(|l| l.starts_with(answer)),
+            "{answer:?} is not in {said:#?}"
+        );
+    }
 }

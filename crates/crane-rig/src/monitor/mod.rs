@@ -68,10 +68,11 @@ impl Attached {
     /// one is due at `now`.
     pub fn poll(&mut self, state: &mut MonitorState, now: Instant) -> Result<(), RigError> {
         let r = &self.rig;
-        r.sensor.drain(|s| state.on_sensor(s))?;
+        let sensors = r.sensor.drain(|s| state.on_sensor(s))?;
         r.command.drain(|c| state.on_command(c))?;
         r.verdict.drain(|v| state.on_verdict(v))?;
         r.status.drain(|s| state.on_status(s))?;
+        state.on_poll(sensors, now);
         state.trim();
         if self.reports.due(now) {
             r.ask_for_reports()?;
@@ -211,8 +212,7 @@ impl Actions {
     /// Put the answers that have come into `state`'s message line.
     pub fn collect(&self, state: &mut MonitorState) {
         while let Ok(a) = self.answers.try_recv() {
-            state.pending = state.pending.saturating_sub(1);
-            state.say(a.tone, a.text);
+            state.answered(a.tone, a.text);
         }
     }
 
@@ -223,10 +223,7 @@ impl Actions {
         while state.pending > 0 {
             let left = until.saturating_duration_since(Instant::now());
             match self.answers.recv_timeout(left) {
-                Ok(a) => {
-                    state.pending -= 1;
-                    state.say(a.tone, a.text);
-                }
+                Ok(a) => state.answered(a.tone, a.text),
                 Err(_) => break,
             }
         }
@@ -328,7 +325,9 @@ impl Drop for Screen {
 }
 
 /// The monitor on this terminal until `q`, Esc, Ctrl-C or `stop` (a signal): attach to
-/// the rig on `prefix`, redraw at 20 Hz, and carry out the keys' requests.
+/// the rig on `prefix`, redraw at 20 Hz, and carry out the keys' requests. When it ends
+/// (the terminal restored), the answers to its requests are printed on stderr, one
+/// `monitor: ...` line each.
 pub fn interactive(
     prefix: String,
     settings: MonitorSettings,
@@ -367,8 +366,16 @@ pub fn interactive(
     }
     actions.finish(&mut state, operator::ANSWER_TIMEOUT);
     drop(screen);
-    if let Some((_, text)) = &state.message {
+    // What the operator did, now that the screen that showed it is gone.
+    for (_, text) in &state.answers {
         eprintln!("monitor: {text}");
+    }
+    if state.pending > 0 {
+        eprintln!(
+            "monitor: {} request(s) had no answer yet when it ended: check the rig \
+             (`cranectl status`)",
+            state.pending
+        );
     }
     Ok(())
 }

@@ -160,7 +160,21 @@ pub struct MonitorState {
     pub message: Option<(Tone, String)>,
     /// Actions sent whose answer has not come yet.
     pub pending: usize,
+    /// The answers to this monitor's requests, oldest first (the newest
+    /// [`ANSWERS_KEPT`]): what the operator did, printed when the monitor ends.
+    pub answers: Vec<(Tone, String)>,
+    /// When the newest sensor sample came (the monitor's clock).
+    sensor_at: Option<Instant>,
+    /// How long no sensor sample has come, once it is longer than [`SILENCE`].
+    pub silent: Option<Duration>,
 }
+
+/// How many answers [`MonitorState::answers`] keeps.
+pub const ANSWERS_KEPT: usize = 50;
+
+/// No sensor sample for this long: the frame says the rig has gone quiet (stopped, or
+/// the I/O process stalled), as the values shown are that old.
+pub const SILENCE: Duration = Duration::from_millis(500);
 
 /// The channels in [`MonitorState::gaps`]' order.
 pub const GAP_CHANNELS: [&str; 3] = ["sensor", "command", "supervisor"];
@@ -185,7 +199,21 @@ impl MonitorState {
             input: None,
             message: None,
             pending: 0,
+            answers: Vec::new(),
+            sensor_at: None,
+            silent: None,
         }
+    }
+
+    /// A read of the channels at `now` ended; `sensors` samples came on `sensor`.
+    pub fn on_poll(&mut self, sensors: usize, now: Instant) {
+        if sensors > 0 || self.sensor_at.is_none() {
+            self.sensor_at = Some(now);
+        }
+        self.silent = self
+            .sensor_at
+            .map(|at| now.saturating_duration_since(at))
+            .filter(|quiet| *quiet > SILENCE);
     }
 
     /// Tick time of `seq`, s.
@@ -287,6 +315,16 @@ impl MonitorState {
     /// Show `text` in the message line.
     pub fn say(&mut self, tone: Tone, text: impl Into<String>) {
         self.message = Some((tone, text.into()));
+    }
+
+    /// The answer to one of the requests on their way: shown, and kept.
+    pub fn answered(&mut self, tone: Tone, text: String) {
+        self.pending = self.pending.saturating_sub(1);
+        if self.answers.len() == ANSWERS_KEPT {
+            self.answers.remove(0);
+        }
+        self.answers.push((tone, text.clone()));
+        self.say(tone, text);
     }
 }
 
@@ -454,6 +492,33 @@ pub(crate) mod tests {
         state.on_status(report(ProcessKind::Simulator, 200));
         assert_eq!(state.processes.len(), 2);
         assert_eq!(state.ticks(), Some(200));
+    }
+
+    #[test]
+    fn silence_is_shown_only_after_half_a_second_without_a_sensor_sample() {
+        let mut state = MonitorState::new("p".into(), settings());
+        let t0 = Instant::now();
+        state.on_poll(0, t0);
+        state.on_poll(0, t0 + Duration::from_millis(400));
+        assert_eq!(state.silent, None);
+        state.on_poll(0, t0 + Duration::from_millis(700));
+        assert_eq!(state.silent, Some(Duration::from_millis(700)));
+        state.on_poll(3, t0 + Duration::from_millis(800));
+        assert_eq!(state.silent, None);
+    }
+
+    #[test]
+    fn answers_are_shown_and_the_newest_are_kept() {
+        let mut state = MonitorState::new("p".into(), settings());
+        state.pending = 2;
+        for n in 0..ANSWERS_KEPT + 2 {
+            state.answered(Tone::Info, format!("answer {n}"));
+        }
+        assert_eq!(state.pending, 0);
+        assert_eq!(state.answers.len(), ANSWERS_KEPT);
+        assert_eq!(state.answers[0].1, "answer 2");
+        let newest = format!("answer {}", ANSWERS_KEPT + 1);
+        assert_eq!(state.message, Some((Tone::Info, newest)));
     }
 
     #[test]

@@ -80,6 +80,15 @@ fn header_line(state: &MonitorState) -> Line<'static> {
         format!(" crane-rt monitor · {} ", state.prefix),
         Style::new().bold(),
     )];
+    if let Some(quiet) = state.silent {
+        spans.push(Span::styled(
+            format!(
+                "│ NO SAMPLES for {:.1} s: stopped or stalled? ",
+                quiet.as_secs_f64()
+            ),
+            Style::new().fg(Color::Red).bold(),
+        ));
+    }
     let target = state
         .command
         .map_or(String::new(), |c| format!(" → x_d {:.4} m", c.target_m));
@@ -520,6 +529,14 @@ mod tests {
         state.on_verdict(verdict(5002, SupervisorState::Tripped, Reason::EStop));
         let frame = render_text(&state, 120, 36);
         assert!(frame.contains("operator e-stop"), "{frame}");
+    }
+
+    #[test]
+    fn a_rig_gone_quiet_says_since_when() {
+        let mut state = moving();
+        state.silent = Some(std::time::Duration::from_millis(2500));
+        let frame = render_text(&state, 120, 36);
+        assert!(frame.contains("NO SAMPLES for 2.5 s"), "{frame}");
     }
 
     #[test]
