@@ -21,6 +21,9 @@ pub const ESTOP_HELP: &str = " Space/e E-STOP (always) ";
 /// The other keys, after it.
 pub const KEYS_HELP: &str = " r reset │ m move (type the target, Enter) │ q/Esc quit";
 
+/// The counters panel's width with its whole table.
+const COUNTERS_WIDTH: u16 = 70;
+
 /// Draw `state` over the whole frame.
 pub fn draw(frame: &mut Frame, state: &MonitorState) {
     let [header, top, charts, message, keys] = ratatui::layout::Layout::vertical([
@@ -32,9 +35,13 @@ pub fn draw(frame: &mut Frame, state: &MonitorState) {
     ])
     .areas(frame.area());
     frame.render_widget(Paragraph::new(header_line(state)), header);
-    let [verdict, counters] =
-        ratatui::layout::Layout::horizontal([Constraint::Length(44), Constraint::Min(30)])
-            .areas(top);
+    // The counters' table needs COUNTERS_WIDTH; the supervisor has the rest, up to 44.
+    let verdict_width = top.width.saturating_sub(COUNTERS_WIDTH).clamp(30, 44);
+    let [verdict, counters] = ratatui::layout::Layout::horizontal([
+        Constraint::Length(verdict_width),
+        Constraint::Min(30),
+    ])
+    .areas(top);
     draw_verdict(frame, verdict, state);
     draw_counters(frame, counters, state);
     draw_charts(frame, charts, state);
@@ -181,8 +188,7 @@ fn scheduling(p: &crane_ipc::StatusSample) -> String {
 }
 
 fn draw_counters(frame: &mut Frame, area: Rect, state: &MonitorState) {
-    let block =
-        Block::bordered().title(" counters · tick timing, each process's since it started ");
+    let block = Block::bordered().title(" counters · tick timing per process, since it started ");
     let inner = block.inner(area);
     frame.render_widget(block, area);
     let [lines_area, table_area] =
@@ -196,7 +202,7 @@ fn draw_counters(frame: &mut Frame, area: Rect, state: &MonitorState) {
         .collect();
     let lines = vec![
         Line::from(format!(
-            "I/O: ticks {} · overruns {} · missed commands {} · late commands {}",
+            "I/O ticks {} · overruns {} · missed cmds {} · late cmds {}",
             shown(state.ticks()),
             shown(io.map(|p| p.overruns)),
             shown(io.map(|p| p.missed)),
@@ -206,7 +212,7 @@ fn draw_counters(frame: &mut Frame, area: Rect, state: &MonitorState) {
     ];
     frame.render_widget(Paragraph::new(lines), lines_area);
     let header = Row::new([
-        "process", "sched", "wake p50", "p99", "p99.9", "max", "comp p99", "lat p99",
+        "process", "sched", "p50", "p99", "p99.9", "max", "cmp p99", "lat p99",
     ])
     .style(Style::new().add_modifier(Modifier::BOLD));
     let rows = state.processes.iter().map(|p| {
@@ -233,12 +239,12 @@ fn draw_counters(frame: &mut Frame, area: Rect, state: &MonitorState) {
     let widths = [
         Constraint::Length(10),
         Constraint::Length(7),
-        Constraint::Length(8),
-        Constraint::Length(8),
-        Constraint::Length(8),
-        Constraint::Length(8),
-        Constraint::Length(8),
-        Constraint::Length(8),
+        Constraint::Length(7),
+        Constraint::Length(7),
+        Constraint::Length(7),
+        Constraint::Length(7),
+        Constraint::Length(7),
+        Constraint::Length(7),
     ];
     frame.render_widget(Table::new(rows, widths).header(header), table_area);
 }
@@ -400,6 +406,13 @@ mod tests {
         }
     }
 
+    /// Assert that `frame` shows each of `all`.
+    fn shows(frame: &str, all: &[&str]) {
+        for shown in all {
+            assert!(frame.contains(shown), "{shown:?} is not in\n{frame}");
+        }
+    }
+
     /// A rig at tick 5000 of a move to 0.4 m, seen for 5 s.
     fn moving() -> MonitorState {
         let mut state = MonitorState::new("crane-test".into(), settings());
@@ -449,37 +462,38 @@ mod tests {
     #[test]
     fn an_armed_rig_shows_the_state_the_values_the_counters_and_the_limits() {
         let frame = render_text(&moving(), 120, 36);
-        for shown in [
-            "ARMED",
-            "force permitted",
-            "monitor · crane-test",
-            "tick 5000",
-            "verdict on tick 5000",
-            "x 0.2345 m → x_d 0.4000 m",
-            "θ 0.500°",
-            "u 3.25 N",
-            // The I/O process's counters, the monitor's own.
-            "I/O: ticks 5001 · overruns 2 · missed commands 7 · late commands 0",
-            "gaps seen here: sensor 0 · command 0 · supervisor 4",
-            // Its percentiles.
-            "sim",
-            "FIFO 80",
-            "12.0 us",
-            "48.0 us",
-            "96.0 us",
-            "144 us",
-            "9.00 us",
-            "61.0 us",
-            // The limit lines, named.
-            "rail -0.100 .. 0.700 m",
-            "limit ±10.00°",
-            "limit ±30.0 N",
-            "eq. (17) bound ±",
-            ESTOP_HELP.trim(),
-            KEYS_HELP.trim(),
-        ] {
-            assert!(frame.contains(shown), "{shown:?} is not in\n{frame}");
-        }
+        shows(
+            &frame,
+            &[
+                "ARMED",
+                "force permitted",
+                "monitor · crane-test",
+                "tick 5000",
+                "verdict on tick 5000",
+                "x 0.2345 m → x_d 0.4000 m",
+                "θ 0.500°",
+                "u 3.25 N",
+                // The I/O process's counters, the monitor's own.
+                "I/O ticks 5001 · overruns 2 · missed cmds 7 · late cmds 0",
+                "gaps seen here: sensor 0 · command 0 · supervisor 4",
+                // Its percentiles.
+                "sim",
+                "FIFO 80",
+                "12.0 us",
+                "48.0 us",
+                "96.0 us",
+                "144 us",
+                "9.00 us",
+                "61.0 us",
+                // The limit lines, named.
+                "rail -0.100 .. 0.700 m",
+                "limit ±10.00°",
+                "limit ±30.0 N",
+                "eq. (17) bound ±",
+                ESTOP_HELP.trim(),
+                KEYS_HELP.trim(),
+            ],
+        );
         let bound = format!("±{:.2}", settings().limits.x4_limit());
         assert!(frame.contains(&bound), "{bound}\n{frame}");
     }
@@ -537,6 +551,31 @@ mod tests {
         state.silent = Some(std::time::Duration::from_millis(2500));
         let frame = render_text(&state, 120, 36);
         assert!(frame.contains("NO SAMPLES for 2.5 s"), "{frame}");
+    }
+
+    #[test]
+    fn a_terminal_of_100_columns_still_shows_the_whole_table_and_the_state() {
+        let frame = render_text(&moving(), 100, 30);
+        shows(
+            &frame,
+            &[
+                "ARMED",
+                "late cmds 0",
+                "cmp p99 lat p99",
+                "96.0 us 144 us",
+                "61.0 us",
+                "limit ±10.00°",
+                ESTOP_HELP.trim(),
+            ],
+        );
+    }
+
+    #[test]
+    fn a_tiny_terminal_is_drawn_as_far_as_it_goes() {
+        for (w, h) in [(60, 20), (20, 5), (1, 1), (0, 0)] {
+            let frame = render_text(&moving(), w, h);
+            assert_eq!(frame.lines().count(), usize::from(h));
+        }
     }
 
     #[test]
