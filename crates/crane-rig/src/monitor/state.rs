@@ -205,9 +205,10 @@ impl MonitorState {
         }
     }
 
-    /// A read of the channels at `now` ended; `sensors` samples came on `sensor`.
+    /// A read of the channels at `now` ended; `sensors` samples came on `sensor`. (A rig
+    /// never heard is not silent: the frame says no sample has come yet.)
     pub fn on_poll(&mut self, sensors: usize, now: Instant) {
-        if sensors > 0 || self.sensor_at.is_none() {
+        if sensors > 0 {
             self.sensor_at = Some(now);
         }
         self.silent = self
@@ -499,11 +500,14 @@ pub(crate) mod tests {
         let mut state = MonitorState::new("p".into(), settings());
         let t0 = Instant::now();
         state.on_poll(0, t0);
-        state.on_poll(0, t0 + Duration::from_millis(400));
+        state.on_poll(0, t0 + Duration::from_secs(5));
+        assert_eq!(state.silent, None, "never heard: not silent");
+        state.on_poll(1, t0 + Duration::from_secs(5));
+        state.on_poll(0, t0 + Duration::from_millis(5400));
         assert_eq!(state.silent, None);
-        state.on_poll(0, t0 + Duration::from_millis(700));
+        state.on_poll(0, t0 + Duration::from_millis(5700));
         assert_eq!(state.silent, Some(Duration::from_millis(700)));
-        state.on_poll(3, t0 + Duration::from_millis(800));
+        state.on_poll(3, t0 + Duration::from_millis(5800));
         assert_eq!(state.silent, None);
     }
 

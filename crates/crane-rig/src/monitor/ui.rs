@@ -141,7 +141,12 @@ fn verdict_words(v: Option<&SupervisorSample>) -> (&'static str, Color, String) 
 }
 
 fn draw_verdict(frame: &mut Frame, area: Rect, state: &MonitorState) {
-    let (word, colour, why) = verdict_words(state.verdict.as_ref());
+    let (word, mut colour, mut why) = verdict_words(state.verdict.as_ref());
+    if let (Some(quiet), Some(_)) = (state.silent, &state.verdict) {
+        // Not green (nor red) for a rig that has gone quiet: it is news no more.
+        colour = Color::DarkGray;
+        why = format!("{:.1} s old: nothing heard since", quiet.as_secs_f64());
+    }
     let view = state.verdict.as_ref().map(SupervisorView::from);
     let title = match &state.verdict {
         Some(v) => format!(" supervisor · verdict on tick {} ", v.seq),
@@ -550,7 +555,14 @@ mod tests {
         let mut state = moving();
         state.silent = Some(std::time::Duration::from_millis(2500));
         let frame = render_text(&state, 120, 36);
-        assert!(frame.contains("NO SAMPLES for 2.5 s"), "{frame}");
+        shows(
+            &frame,
+            &[
+                "NO SAMPLES for 2.5 s",
+                "ARMED",
+                "2.5 s old: nothing heard since",
+            ],
+        );
     }
 
     #[test]
