@@ -339,8 +339,14 @@ mod layout {
         let cx = export::Context::live(0, ControllerKind::PlannedTracking);
         let rows: Vec<(&str, Row)> = vec![
             ("sensor", export::sensor_row(&cx, &SensorSample::default())),
-            ("command", export::command_row(&cx, &CommandSample::default())),
-            ("supervisor", export::verdict_row(&cx, &SupervisorSample::default())),
+            (
+                "command",
+                export::command_row(&cx, &CommandSample::default()),
+            ),
+            (
+                "supervisor",
+                export::verdict_row(&cx, &SupervisorSample::default()),
+            ),
             ("action", export::action_row(&cx, &ActionSample::default())),
         ];
         let mut found = Vec::new();
@@ -354,7 +360,10 @@ mod layout {
             assert!(TOPICS.contains(&topic_name), "{path}: no such topic");
             if let Some(field) = field {
                 let row = &rows.iter().find(|(t, _)| *t == topic_name).expect(&path).1;
-                assert!(row.iter().any(|(n, _)| *n == field), "{path}: no such field");
+                assert!(
+                    row.iter().any(|(n, _)| *n == field),
+                    "{path}: no such field"
+                );
             }
         }
     }

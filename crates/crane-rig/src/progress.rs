@@ -93,7 +93,7 @@ impl Progress {
         }
     }
 
-    /// Show the newest samples, at most every [`REFRESH`].
+    /// Show the newest samples, at most every 200 ms (five times a second).
     pub fn update(&mut self, latest: &Latest) {
         if !self.enabled {
             return;
