@@ -88,6 +88,32 @@ fn a_lockstep_minute_is_logged_whole_and_replays_bit_for_bit() {
         report["git_revision"].as_str().map(str::is_empty),
         Some(false)
     );
+    // Where the time went, from the stage stamps in the record: every tick of a
+    // lockstep run has its controller's and supervisor's stamps, and no deadline.
+    let stages = report["lifetimes"][0]["timing"]["stages"]
+        .as_array()
+        .unwrap_or_else(|| panic!("report has the stage breakdown: {report}"));
+    let count = |name: &str| {
+        stages
+            .iter()
+            .find(|s| s["stage"] == name)
+            .unwrap_or_else(|| panic!("{name} in {stages:?}"))["count"]
+            .as_u64()
+            .unwrap()
+    };
+    // 60 001 sensor samples (the closing one too) and verdicts, 60 000 commands.
+    for (name, n) in [
+        ("io-read", 60_001),
+        ("sensor-to-verdict", 60_001),
+        ("controller-wake", 60_000),
+        ("controller-law", 60_000),
+        ("sensor-to-command", 60_000),
+    ] {
+        assert_eq!(count(name), n, "{name}");
+    }
+    assert!(count("io-answered") >= 59_990, "{}", count("io-answered"));
+    assert_eq!(count("io-wake"), 0, "lockstep has no deadline");
+    assert_eq!(count("deadline-to-applied"), 0);
 
     let replay = ok(&cranectl(&["replay", file.to_str().unwrap()]));
     assert!(

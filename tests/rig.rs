@@ -566,3 +566,77 @@ fn under_systemd_a_process_says_ready_and_pings_the_watchdog() {
     drop(procs);
     let _ = std::fs::remove_file(&path);
 }
+
+/// `cranectl bench` shows where the time goes and measures its floors beside the rig:
+/// every stage of the breakdown has ticks, the bare hop answered (the rig's own binaries
+/// on a prefix of their own), cyclictest ran before and after if it is installed and is
+/// said to be missing if not, and each figure comes as a ratio to them. Timing itself
+/// is not judged here (docs/realtime.md): only that each was measured.
+#[test]
+fn bench_breaks_the_tick_into_stages_and_measures_its_floors() {
+    let _one = one_rig_at_a_time();
+    let p = prefix("bench");
+    let bench: Value = serde_json::from_str(&ok(&cranectl(&[
+        "bench",
+        "--prefix",
+        &p,
+        "--duration",
+        "2",
+        "--floor-duration",
+        "1",
+        "--json",
+    ])))
+    .unwrap();
+    let stages = bench["stages"].as_array().unwrap();
+    assert_eq!(stages.len(), 12, "{stages:?}");
+    for s in stages {
+        assert!(
+            s["count"].as_u64().unwrap() > 500,
+            "{} measured over most of 2000 ticks: {s}",
+            s["stage"]
+        );
+    }
+    let floors = &bench["floors"];
+    let hop = &floors["bare_hop"];
+    assert_eq!(hop["role"], "ping", "{hop}");
+    assert!(hop["samples"].as_u64().unwrap() >= 999, "{hop}");
+    assert!(hop["one_way"]["count"].as_u64().unwrap() > 500, "{hop}");
+    let ratios: Vec<&str> = bench["ratios"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["what"].as_str().unwrap())
+        .collect();
+    assert!(
+        ratios.contains(&"sensor-to-command p99 / bare hop p99"),
+        "{ratios:?}"
+    );
+    let installed = Command::new("cyclictest").arg("--help").output().is_ok();
+    if installed {
+        for when in ["before", "after"] {
+            assert_eq!(
+                floors[format!("cyclictest_{when}")]["loops"],
+                1000,
+                "{floors}"
+            );
+            assert!(
+                ratios.contains(&format!("tick lateness p99 / cyclictest p99 {when}").as_str()),
+                "{ratios:?}"
+            );
+        }
+    } else {
+        assert!(floors["cyclictest_before"].is_null(), "{floors}");
+        eprintln!("note: cyclictest (rt-tests) is not installed: its floor was not measured");
+    }
+    // The text output names the stages and the floors.
+    let text = ok(&cranectl(&[
+        "bench",
+        "--prefix",
+        &p,
+        "--duration",
+        "1",
+        "--no-floors",
+    ]));
+    assert!(text.contains("controller-wake"), "{text}");
+    assert!(!text.contains("the floors"), "--no-floors: {text}");
+}

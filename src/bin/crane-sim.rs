@@ -5,7 +5,8 @@
 //! Prints one JSON line with its counters and timing on stdout when it stops.
 
 use clap::{Parser, ValueEnum};
-use crane_node::process::{CommonArgs, finish, start};
+use crane_node::hop::{HopRole, run_hop};
+use crane_node::process::{CommonArgs, finish, finish_hop, start};
 use crane_node::{IoOptions, Mode, SimDevice, SimHardware, run_io};
 use crane_simulator::SimulatedCrane;
 use std::process::ExitCode;
@@ -23,6 +24,10 @@ struct Args {
     /// Stop after this many ticks (default: run until SIGINT/SIGTERM or a stop request).
     #[arg(long, value_name = "N")]
     ticks: Option<u64>,
+    /// Not the plant: the pinger of the bare hop that `cranectl bench` measures beside
+    /// the rig (`--ticks` samples, no work; crane_node::hop). Use a prefix of its own.
+    #[arg(long, requires = "ticks", conflicts_with = "mode")]
+    bare_hop: bool,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -39,6 +44,12 @@ fn main() -> ExitCode {
         Ok(started) => started,
         Err(code) => return code,
     };
+    if args.bare_hop {
+        let role = HopRole::Ping {
+            ticks: args.ticks.unwrap_or(0),
+        };
+        return finish_hop(NAME, run_hop(&config, role, &shutdown));
+    }
     if !config.faults.is_none() {
         tracing::warn!(faults = ?config.faults, "fault injection is on ([faults] in the config)");
     }

@@ -72,8 +72,12 @@ pub mod command_flags {
 pub const NO_COMMAND: u64 = u64::MAX;
 
 /// `sensor`: what the I/O process measured at tick `seq`. Published every tick.
+///
+/// Version 2 added the stage stamps (`woke_ns` and the previous tick's `prev_*_ns`)
+/// after the fields of version 1, which a run file of version 1 holds as 128-byte
+/// records (`crane-runs` reads both; the stamps read as 0, "not stamped").
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend, Pod, Zeroable)]
-#[type_name("crane_rt::SensorSample.v1")]
+#[type_name("crane_rt::SensorSample.v2")]
 #[repr(C)]
 pub struct SensorSample {
     /// Tick number, contiguous from 0 for the life of the I/O process.
@@ -105,6 +109,16 @@ pub struct SensorSample {
     pub flags: u32,
     /// Ticks in a row so far without a fresh command (0 when the last one was fresh).
     pub missed_in_a_row: u32,
+    /// CLOCK_MONOTONIC when the I/O process woke for this tick, ns.
+    pub woke_ns: u64,
+    /// The previous tick's stages, ns (0: not stamped, as in a sample of version 1
+    /// or the first tick): when its sample's publish and notification returned,
+    pub prev_notified_ns: u64,
+    /// when the I/O process had both its command and its verdict (0: the wait ended
+    /// without one of them),
+    pub prev_answered_ns: u64,
+    /// and when its force was put out.
+    pub prev_applied_ns: u64,
 }
 
 impl SensorSample {
@@ -125,7 +139,7 @@ impl SensorSample {
 
 /// `command`: the controller's answer to `sensor[seq]`.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend, Pod, Zeroable)]
-#[type_name("crane_rt::CommandSample.v1")]
+#[type_name("crane_rt::CommandSample.v2")]
 #[repr(C)]
 pub struct CommandSample {
     /// The sensor tick this answers.
@@ -154,6 +168,9 @@ pub struct CommandSample {
     pub compute_ns: u32,
     /// [`command_flags`].
     pub flags: u32,
+    /// CLOCK_MONOTONIC when the controller woke for the sample it answers, ns (0 in a
+    /// sample of version 1, which lacked it).
+    pub woke_ns: u64,
 }
 
 /// [`SupervisorSample::trip_seq`] when there was no trip.
@@ -161,7 +178,7 @@ pub const NO_TICK: u64 = u64::MAX;
 
 /// `supervisor`: the verdict on `sensor[seq]`, and the latch's history for operators.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend, Pod, Zeroable)]
-#[type_name("crane_rt::SupervisorSample.v2")]
+#[type_name("crane_rt::SupervisorSample.v3")]
 #[repr(C)]
 pub struct SupervisorSample {
     /// The sensor tick judged.
@@ -204,6 +221,12 @@ pub struct SupervisorSample {
     pub warnings: u32,
     /// The latest such failure's check code (0: none).
     pub warning: u32,
+    /// CLOCK_MONOTONIC when the supervisor woke to judge, ns (0 in a sample of
+    /// version 2, which lacked it).
+    pub woke_ns: u64,
+    /// The stamp of the sensor sample `seq`, ns (a verdict sent for an e-stop alone
+    /// repeats the newest one judged).
+    pub sensor_stamp_ns: u64,
 }
 
 impl SupervisorSample {
@@ -500,9 +523,9 @@ impl StatusSample {
 }
 
 // A layout change must bump the `.vN` of the type name: these fail to compile first.
-const _: () = assert!(size_of::<SensorSample>() == 128);
-const _: () = assert!(size_of::<CommandSample>() == 152);
-const _: () = assert!(size_of::<SupervisorSample>() == 120);
+const _: () = assert!(size_of::<SensorSample>() == 160);
+const _: () = assert!(size_of::<CommandSample>() == 160);
+const _: () = assert!(size_of::<SupervisorSample>() == 136);
 const _: () = assert!(size_of::<SetpointSample>() == 32);
 const _: () = assert!(size_of::<RequestSample>() == 32);
 const _: () = assert!(size_of::<ActionSample>() == 88);

@@ -277,6 +277,7 @@ fn command_sample(
     plan: &Plan,
     c: &Command,
     compute_ns: u64,
+    woke_ns: u64,
 ) -> CommandSample {
     let d = &c.diagnostics;
     let mut flags = 0;
@@ -306,6 +307,7 @@ fn command_sample(
         performance_bound: d.performance_bound,
         compute_ns: u32::try_from(compute_ns).unwrap_or(u32::MAX),
         flags,
+        woke_ns,
     }
 }
 
@@ -347,7 +349,7 @@ impl Task for ControllerTask<'_> {
         let (c, compute_ns) = self.control(&sample, &plan);
         self.ports
             .command_pub
-            .send(command_sample(&sample, &plan, &c, compute_ns))?;
+            .send(command_sample(&sample, &plan, &c, compute_ns, woke_ns))?;
         self.ports.answer.notify()?;
         self.steps += 1;
         self.stats

@@ -222,9 +222,9 @@ impl<'a, D: IoDevice> IoTask<'a, D> {
 
     /// Step 2: publish `sensor[k]` and notify; when it was done.
     fn publish(
-        &self,
+        &mut self,
         reading: &Reading,
-        deadline_ns: u64,
+        (deadline_ns, woke_ns): (u64, u64),
         last_tick: bool,
     ) -> Result<u64, NodeError> {
         let l = &self.l;
@@ -261,13 +261,22 @@ impl<'a, D: IoDevice> IoTask<'a, D> {
             ],
             flags,
             missed_in_a_row: l.missed_in_a_row,
+            woke_ns,
+            prev_notified_ns: l.stages.notified_ns,
+            prev_answered_ns: l.stages.answered_ns,
+            prev_applied_ns: l.stages.applied_ns,
         };
         // A notification left from an answer that came after its tick's budget only
         // makes the wait for answers look at the channel once more: cheaper than a
         // system call every tick to clear it.
         self.ports.sensor_pub.send(sample)?;
         self.ports.ready.notify()?;
-        Ok(monotonic_ns())
+        let notified_ns = monotonic_ns();
+        self.l.stages = Stamps {
+            notified_ns,
+            ..Stamps::default()
+        };
+        Ok(notified_ns)
     }
 
     /// Step 3: wait for `command[k]` and `supervisor[k]`, bounded.
@@ -295,6 +304,7 @@ impl<'a, D: IoDevice> IoTask<'a, D> {
                 }
             })?;
             if newest.is_some_and(|c| c.seq >= k) && verdict.is_some_and(|v| v.seq >= k) {
+                self.l.stages.answered_ns = monotonic_ns();
                 return Ok(());
             }
             let now = monotonic_ns();
@@ -339,6 +349,7 @@ impl<'a, D: IoDevice> IoTask<'a, D> {
         let safe = decision.safe.is_some();
         let out = self.hw.output(safe, decision.force_n)?;
         let l = &mut self.l;
+        l.stages.applied_ns = monotonic_ns();
         if safe {
             l.safe_ticks += 1;
         }
@@ -407,6 +418,7 @@ impl<D: IoDevice> Task for IoTask<'_, D> {
             // A read that failed retryably: no sample, zero force is out, and the tick
             // is tried again on the next deadline (unless the loop is closing anyway).
             self.l.held_zero = true;
+            self.l.stages = Stamps::default();
             self.l.last_force_n = 0.0;
             self.l.last_command_seq = crane_ipc::NO_COMMAND;
             self.stop |= operator.requests()?.stop;
@@ -417,7 +429,7 @@ impl<D: IoDevice> Task for IoTask<'_, D> {
                 Flow::Continue
             });
         };
-        let published_ns = self.publish(&reading, deadline_ns, last_tick)?;
+        let published_ns = self.publish(&reading, (deadline_ns, woke_ns), last_tick)?;
         if last_tick {
             // The closing sample carries the force of the last tick; nothing more is
             // applied.
@@ -485,6 +497,17 @@ struct Loop {
     safe_ticks: u64,
     last_force_n: f64,
     last_command_seq: u64,
+    /// The stage stamps of the tick in progress, carried by the next sample.
+    stages: Stamps,
+}
+
+/// When a tick's stages ended, ns (0: not reached): its sample published and
+/// notified, both answers in, the force put out.
+#[derive(Debug, Clone, Copy, Default)]
+struct Stamps {
+    notified_ns: u64,
+    answered_ns: u64,
+    applied_ns: u64,
 }
 
 impl Default for Loop {
@@ -503,6 +526,7 @@ impl Default for Loop {
             safe_ticks: 0,
             last_force_n: 0.0,
             last_command_seq: crane_ipc::NO_COMMAND,
+            stages: Stamps::default(),
         }
     }
 }

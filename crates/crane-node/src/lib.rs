@@ -25,6 +25,7 @@ pub mod failsafe;
 pub mod fault;
 pub mod gate;
 pub mod gts;
+pub mod hop;
 pub mod intent;
 pub mod io;
 pub mod logger;

@@ -140,6 +140,23 @@ pub fn finish(process: &str, result: Result<ProcessReport, NodeError>) -> ExitCo
     }
 }
 
+/// End a bare-hop process (`--bare-hop`, [`crate::hop`]): its report as one JSON
+/// line on stdout, or the error and its exit code.
+pub fn finish_hop(process: &str, result: Result<crate::hop::HopReport, NodeError>) -> ExitCode {
+    match result.map(|r| serde_json::to_string(&r)) {
+        Ok(Ok(line)) => {
+            println!("{line}");
+            ExitCode::SUCCESS
+        }
+        Ok(Err(e)) => failed(process, &e.to_string()),
+        Err(
+            e @ (NodeError::Config(_)
+            | NodeError::Realtime(crane_tick::RealtimeError::InvalidConfig { .. })),
+        ) => bad_input(process, &e.to_string()),
+        Err(e) => failed(process, &e.to_string()),
+    }
+}
+
 /// Exit code 2: bad input (configuration, flags).
 pub fn bad_input(process: &str, message: &str) -> ExitCode {
     print_error(process, message);

@@ -125,7 +125,14 @@ fn refusal_fields(r: ResetRefusal) -> (Reason, f64, f64) {
 }
 
 /// The sample describing the latch after judging tick `seq`.
-fn verdict_sample(seq: u64, latch: &Latch, h: &History) -> SupervisorSample {
+/// The verdict on sensor sample `seq` (stamped `sensor_stamp_ns`), judged after a
+/// wake-up at `woke_ns`.
+fn verdict_sample(
+    (seq, sensor_stamp_ns): (u64, u64),
+    woke_ns: u64,
+    latch: &Latch,
+    h: &History,
+) -> SupervisorSample {
     let none = (Reason::None, 0.0, 0.0);
     let (state, (reason, value, limit)) = match latch.state() {
         LatchState::Armed => (SupervisorState::Armed, none),
@@ -162,6 +169,8 @@ fn verdict_sample(seq: u64, latch: &Latch, h: &History) -> SupervisorSample {
         estops: h.estops,
         warnings: u32::try_from(warnings).unwrap_or(u32::MAX),
         warning: warning.map_or(0, |v| v.check.code()),
+        woke_ns,
+        sensor_stamp_ns,
     }
 }
 
@@ -215,7 +224,8 @@ struct SupervisorTask<'a> {
     stats: TimingStats,
     judged: u64,
     lost: u64,
-    last: Option<u64>,
+    /// The newest sample judged: its `seq` and stamp.
+    last: Option<(u64, u64)>,
     /// A reset or recovery asked for, decided on the next sample.
     reset_pending: Option<RequestSample>,
     recover_pending: Option<RequestSample>,
@@ -266,21 +276,22 @@ impl<'a> SupervisorTask<'a> {
         })
     }
 
-    /// Judge every sensor sample that came in, in order; the newest one's `seq`.
-    fn judge(&mut self, woke_ns: u64) -> Result<Option<u64>, NodeError> {
+    /// Judge every sensor sample that came in, in order; the newest one's `seq` and
+    /// stamp.
+    fn judge(&mut self, woke_ns: u64) -> Result<Option<(u64, u64)>, NodeError> {
         let max_age = self.config.supervisor.limits.max_command_age_ticks;
-        let mut newest: Option<u64> = None;
+        let mut newest: Option<(u64, u64)> = None;
         let (latch, commands, stats) = (&mut self.latch, &self.commands, &mut self.stats);
         let (last, lost, judged) = (&mut self.last, &mut self.lost, &mut self.judged);
         self.ports.sensor_sub.drain(|s| {
             latch.observe(&observation(&s, commands.for_tick(s.seq, max_age)));
-            if let Some(l) = *last
+            if let Some((l, _)) = *last
                 && s.seq > l + 1
             {
                 *lost += s.seq - l - 1;
             }
-            *last = Some(s.seq);
-            newest = Some(s.seq);
+            *last = Some((s.seq, s.stamp_ns));
+            newest = Some((s.seq, s.stamp_ns));
             *judged += 1;
             stats.lateness.record_ns(woke_ns.saturating_sub(s.stamp_ns));
         })?;
@@ -335,7 +346,7 @@ impl<'a> SupervisorTask<'a> {
         self.ports.action_pub.send(ActionSample {
             seq: self.answers,
             stamp_ns: monotonic_ns(),
-            tick: self.last.unwrap_or(NO_TICK),
+            tick: self.last.map_or(NO_TICK, |(seq, _)| seq),
             state: state.code(),
             ..a
         })?;
@@ -392,10 +403,13 @@ impl Task for SupervisorTask<'_> {
         }
         // A verdict for the newest sample; with none new, only an e-stop is worth
         // telling at once (on the last tick judged).
-        if let Some(seq) = newest.or(self.last.filter(|_| a.estop)) {
-            self.ports
-                .verdict_pub
-                .send(verdict_sample(seq, &self.latch, &self.history))?;
+        if let Some(judged) = newest.or(self.last.filter(|_| a.estop)) {
+            self.ports.verdict_pub.send(verdict_sample(
+                judged,
+                woke_ns,
+                &self.latch,
+                &self.history,
+            ))?;
             self.ports.answer.notify()?;
             self.stats.compute.record_ns(monotonic_ns() - woke_ns);
         }

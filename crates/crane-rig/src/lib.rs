@@ -16,6 +16,7 @@
 
 pub mod children;
 mod error;
+pub mod floor;
 mod launch;
 pub mod monitor;
 pub mod operator;

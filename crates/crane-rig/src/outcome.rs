@@ -3,7 +3,9 @@
 
 use crate::RigError;
 use crate::children::ChildEnd;
+use crate::floor::{Floors, Ratio};
 use crane_node::{LoggerReport, ProcessReport};
+use crane_runs::stages::{self, StageTiming};
 use crane_runs::{MonitorCounts, Scoring};
 use crane_tick::{DisplayNs, Percentiles};
 use serde::Serialize;
@@ -24,6 +26,9 @@ pub struct RigOutcome {
     pub move_ticks: u64,
     /// The monitor's view of the channels.
     pub monitor: MonitorCounts,
+    /// Where the ticks' time went, stage by stage, from the samples cranectl saw
+    /// (docs/realtime.md, "Where the time goes").
+    pub stages: Vec<StageTiming>,
     /// What each process reported when it stopped.
     pub processes: Vec<ProcessReport>,
     /// What the logger wrote (absent with `--no-log`, or when it did not stop cleanly).
@@ -234,13 +239,30 @@ pub struct BenchResult {
     pub missed_commands: u64,
     /// Ticks whose command came after the budget (the previous one was applied).
     pub late_commands: u64,
+    /// The supervisor's own work per sample it judged (woke to verdict published).
+    pub supervisor_compute: Percentiles,
+    /// Each stage of the tick, from the samples' stamps.
+    pub stages: Vec<StageTiming>,
+    /// The floors measured beside the rig (absent with `--no-floors`).
+    pub floors: Option<Floors>,
+    /// The rig's figures as ratios to the floors.
+    pub ratios: Vec<Ratio>,
 }
 
-impl From<&RigOutcome> for BenchResult {
-    fn from(o: &RigOutcome) -> Self {
+impl BenchResult {
+    /// The figures of a bench run, with the floors measured beside it.
+    pub fn new(o: &RigOutcome, floors: Option<Floors>) -> Self {
         let sim = io_report(o);
         let ctl = find(o, "crane-controller");
+        let sup = find(o, "crane-supervisor");
+        let sensor_to_command = sim.map(|s| s.timing.latency).unwrap_or_default();
+        let tick_lateness = sim.map(|s| s.timing.lateness).unwrap_or_default();
         BenchResult {
+            supervisor_compute: sup.map(|s| s.timing.compute).unwrap_or_default(),
+            ratios: floors
+                .as_ref()
+                .map_or_else(Vec::new, |f| f.ratios(&sensor_to_command, &tick_lateness)),
+            floors,
             ticks: sim.map_or(0, |s| s.ticks),
             scheduling: o
                 .processes
@@ -255,6 +277,7 @@ impl From<&RigOutcome> for BenchResult {
             overruns: sim.map_or(0, |s| s.overruns),
             missed_commands: sim.map_or(0, |s| s.missed),
             late_commands: sim.map_or(0, |s| s.late),
+            stages: o.stages.clone(),
         }
     }
 }
@@ -278,19 +301,75 @@ pub fn bench_table(b: &BenchResult, o: &RigOutcome) -> String {
         ("I/O work per tick", b.io_compute),
         ("controller wake-up", b.controller_wake),
         ("controller compute", b.controller_compute),
+        ("supervisor work per sample", b.supervisor_compute),
         ("sensor-to-command latency", b.sensor_to_command),
     ] {
-        out.push_str(&format!(
-            "  {name:28} {:>10} {:>10} {:>10} {:>10}\n",
-            DisplayNs(p.p50_ns).to_string(),
-            DisplayNs(p.p99_ns).to_string(),
-            DisplayNs(p.p999_ns).to_string(),
-            DisplayNs(p.max_ns).to_string()
-        ));
+        out.push_str(&percentile_row(name, &p));
     }
     out.push_str(&format!(
         "\n  overruns {}   commands a tick late {}   missed commands {}\n",
         b.overruns, b.late_commands, b.missed_commands
     ));
+    if b.ticks > 0 {
+        out.push_str(&format!(
+            "  late commands: {:.3} % of ticks\n",
+            100.0 * b.late_commands as f64 / b.ticks as f64
+        ));
+    }
+    out.push_str("\nwhere the time went, stage by stage (the samples' stamps):\n");
+    out.push_str(&stages::table(&b.stages));
+    if let Some(f) = &b.floors {
+        out.push_str(&floors_table(f, &b.ratios));
+    }
+    out
+}
+
+/// One row of a percentile table: the name, then p50, p99, p99.9 and max.
+fn percentile_row(name: &str, p: &Percentiles) -> String {
+    format!(
+        "  {name:28} {:>10} {:>10} {:>10} {:>10}\n",
+        DisplayNs(p.p50_ns).to_string(),
+        DisplayNs(p.p99_ns).to_string(),
+        DisplayNs(p.p999_ns).to_string(),
+        DisplayNs(p.max_ns).to_string()
+    )
+}
+
+/// The floors and the ratios to them, for `bench_table`.
+fn floors_table(f: &Floors, ratios: &[Ratio]) -> String {
+    let mut out = String::from("\nthe floors, measured in the same minutes:\n");
+    let row = percentile_row;
+    out.push_str(&format!(
+        "  {:28} {:>10} {:>10} {:>10} {:>10}\n",
+        "floor", "p50", "p99", "p99.9", "max"
+    ));
+    match &f.cyclictest_before {
+        Some(c) => out.push_str(&row("cyclictest before", &c.latency)),
+        None => out.push_str("  cyclictest: not installed (rt-tests), no wake-up floor\n"),
+    }
+    if let Some(c) = &f.cyclictest_after {
+        out.push_str(&row("cyclictest after", &c.latency));
+    }
+    if let Some(h) = &f.bare_hop {
+        out.push_str(&row("bare hop, one way", &h.one_way));
+        out.push_str(&row("bare hop, echo wake-up", &h.echo_wake));
+        out.push_str(&row("bare hop, round trip", &h.round_trip));
+        out.push_str(&format!(
+            "  bare hop: {} samples, {} unanswered within the budget ({})\n",
+            h.samples, h.unanswered, h.scheduling
+        ));
+    }
+    if !ratios.is_empty() {
+        out.push_str("\nratios to the floors:\n");
+        for r in ratios {
+            out.push_str(&format!(
+                "  {:48} {:>10} / {:>10} = {:.2}x\n",
+                r.what,
+                DisplayNs(r.figure_ns).to_string(),
+                DisplayNs(r.floor_ns).to_string(),
+                r.ratio
+            ));
+        }
+    }
     out
 }

@@ -41,6 +41,7 @@ use crane_ipc::{
     SetpointSample, Sub, SupervisorSample,
 };
 use crane_node::LoggerReport;
+use crane_runs::stages::StageTimes;
 use crane_runs::{Score, Scored, Scoring, Trajectory};
 use crane_tick::{Shutdown, monotonic_ns};
 use std::os::unix::process::ExitStatusExt;
@@ -140,6 +141,7 @@ pub fn execute(config: &Config, args: &RigOptions) -> Result<RigOutcome, RigErro
             progress: Progress::new(args.progress, ticks, config.control.period_s),
             last_progress: Instant::now(),
             missed_in_a_row: 0,
+            stages: StageTimes::new(),
         },
         interrupted: false,
         stop_sent: false,
@@ -179,6 +181,8 @@ struct Monitor {
     last_progress: Instant,
     /// The newest sensor sample's count of ticks in a row without a fresh command.
     missed_in_a_row: u32,
+    /// Where each tick's time went, from the samples' stage stamps.
+    stages: StageTimes,
 }
 
 impl Monitor {
@@ -187,10 +191,15 @@ impl Monitor {
     fn poll(&mut self) -> Result<(), RigError> {
         let sensors = &mut self.sensors;
         sensors.clear();
-        self.sensor.drain(|s| sensors.push(s))?;
+        let stages = &mut self.stages;
+        self.sensor.drain(|s| {
+            stages.sensor(&s);
+            sensors.push(s)
+        })?;
         let score = &mut self.score;
         let latest = &mut self.latest;
         self.command.drain(|c| {
+            stages.command(&c);
             latest.command = Some(c);
             score.command(c)
         })?;
@@ -202,8 +211,9 @@ impl Monitor {
             self.score.sensor(s, &mut self.trajectory);
             self.last_progress = Instant::now();
         }
-        let (score, latest) = (&mut self.score, &mut self.latest);
+        let (score, latest, stages) = (&mut self.score, &mut self.latest, &mut self.stages);
         self.verdict.drain(|v| {
+            stages.verdict(&v);
             latest.verdict = Some(v);
             score.verdict(v)
         })?;
@@ -748,7 +758,10 @@ impl Session<'_> {
             });
         }
         let Monitor {
-            score, trajectory, ..
+            score,
+            trajectory,
+            mut stages,
+            ..
         } = self.monitor;
         let mut counts = score.counts.clone();
         if let Some(v) = score.last_verdict() {
@@ -777,6 +790,7 @@ impl Session<'_> {
             scoring: Scoring::new(&self.config, moves, start_m, scored),
             move_ticks: self.ticks,
             monitor: counts,
+            stages: stages.summary(),
             processes,
             logger,
             run_file,

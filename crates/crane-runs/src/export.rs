@@ -181,6 +181,11 @@ pub fn sensor_row(cx: &Context, s: &SensorSample) -> Row {
         ),
         ("flags_raw", Cell::from(s.flags)),
         ("missed_in_a_row", Cell::from(s.missed_in_a_row)),
+        // The stage stamps (docs/realtime.md, "Where the time goes"); 0: not stamped.
+        ("woke_ns", seq_or_empty(s.woke_ns, 0)),
+        ("prev_notified_ns", seq_or_empty(s.prev_notified_ns, 0)),
+        ("prev_answered_ns", seq_or_empty(s.prev_answered_ns, 0)),
+        ("prev_applied_ns", seq_or_empty(s.prev_applied_ns, 0)),
     ]
 }
 
@@ -225,6 +230,7 @@ pub fn command_row(cx: &Context, c: &CommandSample) -> Row {
             Cell::Text(codes::flags(c.flags, &codes::COMMAND_FLAGS)),
         ),
         ("flags_raw", Cell::from(c.flags)),
+        ("woke_ns", seq_or_empty(c.woke_ns, 0)),
     ]);
     row
 }
@@ -254,6 +260,8 @@ pub fn verdict_row(cx: &Context, v: &SupervisorSample) -> Row {
         ("estops", Cell::from(v.estops)),
         ("eq15_warnings", Cell::from(v.warnings)),
         ("eq15_warning", codes::reason(v.warning).into()),
+        ("woke_ns", seq_or_empty(v.woke_ns, 0)),
+        ("sensor_stamp_ns", seq_or_empty(v.sensor_stamp_ns, 0)),
     ]
 }
 
@@ -450,6 +458,7 @@ pub fn tick_row(
             ("stamp_ns", "sensor_stamp_ns"),
             ("flags", "sensor_flags"),
             ("flags_raw", "sensor_flags_raw"),
+            ("woke_ns", "io_woke_ns"),
         ],
     ));
     row.extend(part(
@@ -460,13 +469,17 @@ pub fn tick_row(
             ("stamp_ns", "command_stamp_ns"),
             ("flags", "command_flags"),
             ("flags_raw", "command_flags_raw"),
+            ("woke_ns", "controller_woke_ns"),
         ],
     ));
     row.extend(part(
         verdict_row(cx, v.unwrap_or(&SupervisorSample::default())),
         v.is_some(),
-        &common,
-        &[("stamp_ns", "verdict_stamp_ns")],
+        &[col::SEQ, "lifetime", col::T_S, "sensor_stamp_ns"],
+        &[
+            ("stamp_ns", "verdict_stamp_ns"),
+            ("woke_ns", "supervisor_woke_ns"),
+        ],
     ));
     row
 }

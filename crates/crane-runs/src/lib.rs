@@ -26,6 +26,7 @@ pub mod replay;
 pub mod report;
 pub mod score;
 pub mod simulate;
+pub mod stages;
 pub mod summary;
 pub mod trajectory;
 pub mod words;

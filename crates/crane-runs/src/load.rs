@@ -47,7 +47,8 @@ fn decoded<T: bytemuck::Pod>(file: &RunFile, id: u16, path: &Path) -> Result<Vec
 
 /// The records of channel `id` as `T`; a record up to `grown` bytes shorter than `T`
 /// is of the version before, whose fields are the first of `T`'s (the set-point and the
-/// request of version 1 lacked the sender's pid): the rest reads as zero.
+/// request of version 1 lacked the sender's pid, the sensor, command and supervisor
+/// samples before the stage stamps lacked those): the rest reads as zero.
 fn decoded_grown<T: bytemuck::Pod>(
     file: &RunFile,
     id: u16,
@@ -77,6 +78,13 @@ fn decoded_grown<T: bytemuck::Pod>(
 
 /// Bytes the set-point and request samples grew by in version 2 (the sender's pid).
 const SENDER_FIELDS: usize = 8;
+/// Bytes the sensor sample grew by in version 2 (its stage stamps).
+const SENSOR_STAGE_FIELDS: usize = 32;
+/// Bytes the command sample grew by in version 2 (the controller's wake-up).
+const COMMAND_STAGE_FIELDS: usize = 8;
+/// Bytes the supervisor sample grew by in version 3 (its wake-up and the judged
+/// sample's stamp).
+const VERDICT_STAGE_FIELDS: usize = 16;
 
 /// Read and decode a run file. A damaged or cut-short file is read up to the problem,
 /// which is reported in [`Run::warnings`] with its byte offset; gap records whose ranges
@@ -108,9 +116,12 @@ pub fn load(path: &Path) -> Result<Run, RunsError> {
         &file.header.config_toml,
         &format!("{} (the configuration in its header)", path.display()),
     )?;
-    let sensors: Vec<SensorSample> = decoded(&file, channel::SENSOR, path)?;
-    let commands: Vec<CommandSample> = decoded(&file, channel::COMMAND, path)?;
-    let verdicts: Vec<SupervisorSample> = decoded(&file, channel::SUPERVISOR, path)?;
+    let sensors: Vec<SensorSample> =
+        decoded_grown(&file, channel::SENSOR, path, SENSOR_STAGE_FIELDS)?;
+    let commands: Vec<CommandSample> =
+        decoded_grown(&file, channel::COMMAND, path, COMMAND_STAGE_FIELDS)?;
+    let verdicts: Vec<SupervisorSample> =
+        decoded_grown(&file, channel::SUPERVISOR, path, VERDICT_STAGE_FIELDS)?;
     let modified = std::fs::metadata(path).and_then(|m| m.modified()).ok();
     let bounds = gap_bounds(&file, &config, &sensors, &commands, &verdicts, modified);
     file.check_gaps(&bounds);

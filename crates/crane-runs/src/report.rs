@@ -5,6 +5,7 @@
 use crate::RunsError;
 use crate::load::{Lifetime, Run, lifetimes};
 use crate::score::Score;
+use crate::stages::{self, StageTiming};
 use crate::summary::{self, Scored, Scoring};
 use crate::trajectory::Trajectory;
 use crate::words::reason_text;
@@ -70,6 +71,9 @@ struct TimingFigures {
     missed: u64,
     /// Ticks in the safe state.
     safe_state: u64,
+    /// Each stage of the tick, from the samples' stage stamps (the stages a file of
+    /// an older version has no stamps for have a count of 0).
+    stages: Vec<StageTiming>,
 }
 
 #[derive(Debug, Serialize)]
@@ -167,6 +171,7 @@ fn score_lifetime(r: &Run, l: &Lifetime) -> Result<LifetimeReport, RunsError> {
             overruns,
             missed,
             safe_state: safe,
+            stages: stages::of_records(&l.sensors, &l.commands, &l.verdicts),
         },
         trips,
     })
@@ -239,6 +244,10 @@ fn write_scoring(f: &mut fmt::Formatter<'_>, l: &LifetimeReport, config: &Config
         "  {} overruns, {} ticks without a fresh command, {} ticks in the safe state",
         l.timing.overruns, l.timing.missed, l.timing.safe_state
     )?;
+    if l.timing.stages.iter().any(|t| t.timing.count > 0) {
+        writeln!(f, "where the time went, stage by stage (from the record):")?;
+        write!(f, "{}", stages::table(&l.timing.stages))?;
+    }
     if l.trips.is_empty() {
         writeln!(f, "supervisor: no trip after arming")?;
     }

@@ -71,9 +71,13 @@ pub enum Command {
     Run(RigArgs),
     /// Run the simulated rig in real time and print the timing distributions.
     ///
-    /// Tick lateness, controller compute time and sensor-to-command latency (p50,
-    /// p99, p99.9, max) and the scheduling policy each process obtained. Compare with
-    /// cyclictest on the same machine (docs/realtime.md).
+    /// Tick lateness, the processes' work, controller compute time and sensor-to-command
+    /// latency (p50, p99, p99.9, max), the scheduling policy each process obtained, and
+    /// where the time goes, stage by stage, from the samples' stamps. Beside the rig, in
+    /// the same minutes, it measures the floors: cyclictest before and after (when
+    /// rt-tests is installed) and the bare hop (one sample and its event between two of
+    /// the rig's processes, no work), and prints each figure as a ratio to them
+    /// (docs/realtime.md).
     ///
     /// It writes no run file unless --log: the logger is one more process on the
     /// machine, and a bench measures the tick, not a move worth keeping.
@@ -374,6 +378,13 @@ pub struct BenchArgs {
     /// Directory of the run file (default: logger.dir in the config, `runs`).
     #[arg(long, value_name = "DIR", requires = "log")]
     pub log_dir: Option<PathBuf>,
+    /// Leave out the floors: cyclictest before and after the rig (when installed) and
+    /// the bare hop before it, each for --floor-duration.
+    #[arg(long)]
+    pub no_floors: bool,
+    /// Seconds of each floor measurement (default: --duration).
+    #[arg(long, value_name = "SECONDS", conflicts_with = "no_floors")]
+    pub floor_duration: Option<f64>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]

@@ -6,6 +6,7 @@ use crate::Failure;
 use crate::cli::{BenchArgs, ModeArg, RigArgs, RigStart};
 use crate::moves;
 use crane_config::Config;
+use crane_rig::floor::{self, Floors};
 use crane_rig::outcome::{bench_table, header, run_file_lines, timing_table};
 use crane_rig::{BenchResult, Mode, RigOptions, RigOutcome};
 use crane_runs::summary;
@@ -73,8 +74,44 @@ pub fn bench(config: &Config, args: &BenchArgs) -> Result<(), Failure> {
         on: args.log,
         dir: args.log_dir.clone(),
     };
+    moves::check_duration(args.rig.run.duration)?;
+    let floor_s = args.floor_duration.unwrap_or(args.rig.run.duration);
+    if !(floor_s.is_finite() && (1.0..=3600.0).contains(&floor_s)) {
+        return Err(Failure::Input(format!(
+            "--floor-duration {floor_s}: must be 1 to 3600 seconds"
+        )));
+    }
+    let effective_config = effective(config, &args.rig)?;
+    let tell = |what: &str| {
+        if !args.rig.json && std::io::stderr().is_terminal() {
+            eprintln!("bench: {what}");
+        }
+    };
+    let mut floors = Floors {
+        cyclictest_before: None,
+        cyclictest_after: None,
+        bare_hop: None,
+    };
+    if !args.no_floors {
+        tell(&format!("cyclictest, {floor_s} s (before)"));
+        floors.cyclictest_before = floor::cyclictest(&effective_config, floor_s)?;
+        if floors.cyclictest_before.is_none() {
+            tell("cyclictest is not installed (rt-tests): no wake-up floor");
+        }
+        tell(&format!("the bare hop, {floor_s} s"));
+        floors.bare_hop = Some(floor::bare_hop(
+            &effective_config,
+            args.rig.bin_dir.as_deref(),
+            floor_s,
+        )?);
+        tell(&format!("the rig, {} s", args.rig.run.duration));
+    }
     let (_, outcome) = execute(config, &args.rig, ModeArg::Realtime, log)?;
-    let bench = BenchResult::from(&outcome);
+    if !args.no_floors && floors.cyclictest_before.is_some() {
+        tell(&format!("cyclictest, {floor_s} s (after)"));
+        floors.cyclictest_after = floor::cyclictest(&effective_config, floor_s)?;
+    }
+    let bench = BenchResult::new(&outcome, (!args.no_floors).then_some(floors));
     if args.rig.json {
         emit(&format!(
             "{}\n",
