@@ -146,6 +146,69 @@ fn a_lockstep_minute_is_logged_whole_and_replays_bit_for_bit() {
     let _ = std::fs::remove_file(lqr);
 }
 
+/// A logger that stops being scheduled mid-run (SIGSTOP for 0.4 s, far longer than its
+/// 2048-sample buffers last at lockstep speed) still loses nothing: the lockstep
+/// simulator holds its ticks until the logger has caught up, says how often it did,
+/// and the run file is whole.
+#[test]
+fn a_lockstep_run_waits_for_a_stalled_logger_and_its_record_is_whole() {
+    let _one = one_rig_at_a_time();
+    let dir = run_dir("stalled");
+    let p = prefix("stalled");
+    let child = spawn_piped(Command::new(CRANECTL).args([
+        "run",
+        "--mode",
+        "lockstep",
+        "--prefix",
+        &p,
+        "--duration",
+        "120",
+        "--log-dir",
+        dir.to_str().unwrap(),
+        "--json",
+    ]));
+    // The logger has written its first batches of ticks (so it has told the simulator
+    // how far it got): stall it.
+    let logger = || {
+        let found = children_of(child.id())
+            .into_iter()
+            .find(|(_, c)| c == "crane-logger")?;
+        let file = std::fs::read_dir(&dir).ok()?.next()?.ok()?.path();
+        (std::fs::metadata(file).ok()?.len() > 20_000).then_some(found.0)
+    };
+    let mut pid = None;
+    assert!(
+        until(Duration::from_secs(30), || {
+            pid = logger();
+            pid.is_some()
+        }),
+        "the logger never got going"
+    );
+    let pid = nix::unistd::Pid::from_raw(pid.unwrap() as i32);
+    nix::sys::signal::kill(pid, nix::sys::signal::Signal::SIGSTOP).unwrap();
+    std::thread::sleep(Duration::from_millis(400));
+    nix::sys::signal::kill(pid, nix::sys::signal::Signal::SIGCONT).unwrap();
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    let run: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let log = &run["logger"];
+    for channel in ["sensor", "command", "supervisor"] {
+        assert_eq!(log["gaps"][channel], 0, "{channel}: {log}");
+    }
+    assert_eq!(log["records"]["sensor"], 120_001, "{log}");
+    let sim = run["processes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["process"] == "crane-sim")
+        .unwrap_or_else(|| panic!("the simulator reported: {run}"));
+    let waits = sim["logger_waits"].as_u64().unwrap();
+    assert!(waits >= 1, "the simulator held ticks for the logger: {sim}");
+    println!("stalled logger: the simulator held {waits} ticks for it; no gap");
+    let _ = std::fs::remove_dir_all(dir);
+}
+
 /// The logger compresses by default: the file is format version 2, every record is in
 /// a zstd block, the blocks decode to what it received, and the file is less than half
 /// the frames' size; with `logger.compression = "none"` it writes plain frames, a

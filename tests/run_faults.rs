@@ -30,35 +30,6 @@ const CRANE_COMMS: [&str; 5] = [
     "crane-logger",
 ];
 
-/// `(pid, comm)` of every process whose parent is `parent`.
-fn children_of(parent: u32) -> Vec<(u32, String)> {
-    let mut out = Vec::new();
-    for entry in std::fs::read_dir("/proc").unwrap().filter_map(Result::ok) {
-        let Ok(pid) = entry.file_name().to_string_lossy().parse::<u32>() else {
-            continue;
-        };
-        let Some((ppid, _state)) = stat(pid) else {
-            continue;
-        };
-        if ppid == parent {
-            let comm = std::fs::read_to_string(format!("/proc/{pid}/comm")).unwrap_or_default();
-            out.push((pid, comm.trim().to_string()));
-        }
-    }
-    out
-}
-
-/// The parent pid and the state of `pid`, from `/proc/<pid>/stat`.
-fn stat(pid: u32) -> Option<(u32, char)> {
-    let text = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
-    // "pid (comm) state ppid ...": the command name may hold spaces and parentheses.
-    let rest = &text[text.rfind(')')? + 1..];
-    let mut fields = rest.split_whitespace();
-    let state = fields.next()?.chars().next()?;
-    let ppid = fields.next()?.parse().ok()?;
-    Some((ppid, state))
-}
-
 /// Whether `pid` is a running process (a zombie is not: it has exited, and only its
 /// reaper's bookkeeping is left).
 fn alive(pid: u32) -> bool {

@@ -13,6 +13,7 @@
 //! | `request` | 8 | 16 | 16 | 0 | overwrite oldest |
 //! | `status` | 8 | 16 | 64 | 0 | overwrite oldest |
 //! | `action` | 16 | 16 | 64 | 0 | overwrite oldest |
+//! | `logged` | 8 | 16 | 16 | 0 | overwrite oldest |
 //!
 //! - **A slow subscriber never stalls the loop**: safe overflow is on everywhere, so a
 //!   publisher writing into a full subscriber buffer overwrites that subscriber's oldest
@@ -45,6 +46,11 @@
 //!   why not if it refused. A `cranectl move` exits once answered, and the sample it
 //!   sent lives in its memory, gone with it; the answer lives on in a long-lived
 //!   publisher, so the logger records every operator action (docs/run-file.md).
+//! - **`logged` paces a lockstep run by its loggers**: each logger says after every
+//!   drain how far it has read the sensor channel; a lockstep simulator, which ticks
+//!   far faster than 1 kHz, holds its next tick while it is more than
+//!   [`LOCKSTEP_LOGGER_LAG`] ticks ahead of a live logger, so a starved logger never
+//!   loses samples to the overflow. Real time never waits for it.
 //! - The events `sensor-ready` (the I/O process wakes the controller and supervisor)
 //!   and `answer` (they wake the I/O process) carry no data; the channels do.
 //!
@@ -55,8 +61,8 @@
 // them.
 pub use crate::errors::{EventError, Iceoryx2Error, IpcError, PortError};
 use crate::samples::{
-    ActionSample, CommandSample, RequestSample, SensorSample, SetpointSample, StatusSample,
-    SupervisorSample,
+    ActionSample, CommandSample, LoggedSample, RequestSample, SensorSample, SetpointSample,
+    StatusSample, SupervisorSample,
 };
 use iceoryx2::node::NodeView;
 use iceoryx2::port::listener::Listener;
@@ -271,6 +277,20 @@ pub const ACTION: ChannelSpec = ChannelSpec {
     max_buffer: 64,
     history: 0,
 };
+
+/// `logged`.
+pub const LOGGED: ChannelSpec = ChannelSpec {
+    name: "logged",
+    max_publishers: 8,
+    max_subscribers: MAX_SUBSCRIBERS,
+    max_buffer: 16,
+    history: 0,
+};
+
+/// How many ticks a lockstep simulator may run ahead of the sensor `seq` a live logger
+/// last said it had drained: half a tick buffer, so the other half covers the time
+/// until the logger's next word (one drain period).
+pub const LOCKSTEP_LOGGER_LAG: u64 = TICK_BUFFER as u64 / 2;
 
 const fn tick_channel(name: &'static str) -> ChannelSpec {
     ChannelSpec {
@@ -639,6 +659,10 @@ impl Rig {
     /// `action`.
     pub fn action(&self) -> Result<Channel<ActionSample>, IpcError> {
         self.channel(ACTION)
+    }
+    /// `logged`.
+    pub fn logged(&self) -> Result<Channel<LoggedSample>, IpcError> {
+        self.channel(LOGGED)
     }
     /// Event `sensor-ready`.
     pub fn sensor_ready(&self) -> Result<Event, IpcError> {

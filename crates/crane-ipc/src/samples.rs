@@ -331,6 +331,24 @@ impl RequestSample {
     }
 }
 
+/// `logged`: how far a logger has drained the sensor channel, published after each of
+/// its drains. A lockstep simulator paces itself by it, so that it never runs further
+/// ahead of a live logger than the logger's buffer holds (docs/run-file.md, "Lockstep
+/// keeps its logger"); on the wall clock nothing waits for it.
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend, Pod, Zeroable)]
+#[type_name("crane_rt::LoggedSample.v1")]
+#[repr(C)]
+pub struct LoggedSample {
+    /// The logger's process id (one entry per logger in the pacing).
+    pub pid: u32,
+    /// Reserved, zero.
+    pub reserved: u32,
+    /// The newest sensor `seq` it has taken out of its buffer.
+    pub sensor_seq: u64,
+    /// CLOCK_MONOTONIC when it was published, ns.
+    pub stamp_ns: u64,
+}
+
 /// [`ActionSample::state`] when the answering process knew no supervisor state.
 pub const NO_STATE: u32 = u32::MAX;
 
@@ -531,6 +549,7 @@ const _: () = assert!(size_of::<RequestSample>() == 32);
 const _: () = assert!(size_of::<ActionSample>() == 88);
 const _: () = assert!(size_of::<PercentilesNs>() == 40);
 const _: () = assert!(size_of::<StatusSample>() == 168);
+const _: () = assert!(size_of::<LoggedSample>() == 24);
 const _: () = assert!(align_of::<SensorSample>() == 8);
 
 #[cfg(test)]

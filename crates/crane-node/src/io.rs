@@ -2,7 +2,8 @@
 //! waits (bounded) for the answer, applies the force the fail-safe rule allows.
 //!
 //! One tick `k` (docs/architecture.md, "One tick"):
-//! 1. real time: sleep to the absolute deadline `t_k`; lockstep: go at once;
+//! 1. real time: sleep to the absolute deadline `t_k`; lockstep: go at once, unless a
+//!    live logger is too far behind ([`pace`]: then wait for it);
 //! 2. read the device, publish `sensor[k]`, notify `sensor-ready`;
 //! 3. wait for `command[k]` and `supervisor[k]`: real time until `t_k + command_budget`,
 //!    lockstep until both come (or `lockstep_timeout`);
@@ -37,13 +38,18 @@ use crate::runner::{self, Flow, Operator, Run, Scheduling, Setup, Task};
 use crate::status::Counters;
 use crane_config::Config;
 use crane_ipc::{
-    CommandSample, Rig, SensorSample, SupervisorSample, SupervisorState, sensor_flags,
+    CommandSample, LoggedSample, Rig, SensorSample, SupervisorSample, SupervisorState, sensor_flags,
 };
 use crane_tick::{Shutdown, Ticker, TimingStats, monotonic_ns, sleep_until_ns};
 use hardware::Hardware;
+use pace::LoggerPace;
 use std::time::Duration;
 
 mod hardware;
+pub mod pace;
+
+/// How often a lockstep tick held for a logger looks again whether it has caught up.
+const LOGGER_POLL_NS: u64 = 200_000;
 
 /// How the I/O process keeps time.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -100,6 +106,8 @@ struct Ports {
     command_sub: crane_ipc::Sub<CommandSample>,
     verdict_sub: crane_ipc::Sub<SupervisorSample>,
     answer: crane_ipc::Listen,
+    /// Lockstep only: how far the loggers have read.
+    logged_sub: Option<crane_ipc::Sub<LoggedSample>>,
 }
 
 /// The time keeping of the loop, from the configuration.
@@ -131,6 +139,8 @@ struct IoTask<'a, D: IoDevice> {
     verdict: Option<SupervisorSample>,
     /// A stop was asked for: the next tick is the closing one.
     stop: bool,
+    /// Lockstep: the loggers it keeps pace with.
+    pace: LoggerPace,
 }
 
 impl<'a, D: IoDevice> IoTask<'a, D> {
@@ -152,6 +162,10 @@ impl<'a, D: IoDevice> IoTask<'a, D> {
             command_sub: rig.command()?.subscriber(16)?,
             verdict_sub: rig.supervisor()?.subscriber(16)?,
             answer: rig.answer()?.listener()?,
+            logged_sub: match opts.mode {
+                Mode::Lockstep => Some(rig.logged()?.subscriber(16)?),
+                Mode::Realtime => None,
+            },
         };
         let rule = FailSafe::new(
             rt.staleness_ticks,
@@ -183,6 +197,10 @@ impl<'a, D: IoDevice> IoTask<'a, D> {
             newest: None,
             verdict: None,
             stop: false,
+            pace: LoggerPace::new(
+                crane_ipc::channels::LOCKSTEP_LOGGER_LAG,
+                timing.lockstep_timeout_ns,
+            ),
         })
     }
 
@@ -218,6 +236,29 @@ impl<'a, D: IoDevice> IoTask<'a, D> {
             }
             None => (0, monotonic_ns()),
         }
+    }
+
+    /// Step 1, lockstep: hold tick `k` while a live logger is more than
+    /// [`LOCKSTEP_LOGGER_LAG`](crane_ipc::channels::LOCKSTEP_LOGGER_LAG) ticks behind,
+    /// so that it never loses a sample (at most `lockstep_timeout_ms` for a logger that
+    /// went silent).
+    fn keep_pace_with_loggers(&mut self, k: u64) -> Result<(), NodeError> {
+        let Some(logged) = &self.ports.logged_sub else {
+            return Ok(());
+        };
+        let mut held = false;
+        loop {
+            let pace = &mut self.pace;
+            logged.drain(|l| pace.heard(l.pid, l.sensor_seq, l.stamp_ns))?;
+            let now = monotonic_ns();
+            if !pace.must_wait(k, now) || self.shutdown.requested() {
+                break;
+            }
+            held = true;
+            sleep_until_ns(now + LOGGER_POLL_NS);
+        }
+        self.l.logger_waits += u64::from(held);
+        Ok(())
     }
 
     /// Step 2: publish `sensor[k]` and notify; when it was done.
@@ -410,8 +451,9 @@ impl<D: IoDevice> Task for IoTask<'_, D> {
                 return Ok(Flow::Stop);
             }
         }
-        let (deadline_ns, woke_ns) = self.wait_for_deadline();
         let k = self.l.ticks;
+        self.keep_pace_with_loggers(k)?;
+        let (deadline_ns, woke_ns) = self.wait_for_deadline();
         let last_tick =
             self.opts.ticks.is_some_and(|n| k >= n) || self.stop || self.shutdown.requested();
         let Some(reading) = self.hw.read()? else {
@@ -475,6 +517,7 @@ impl<D: IoDevice> Task for IoTask<'_, D> {
             safe: l.safe_ticks,
             stale: l.stale,
             device_retries: self.hw.retries(),
+            logger_waits: l.logger_waits,
             cleaned_up: run.cleaned_up,
             timing: self.stats.summary(),
         })
@@ -495,6 +538,8 @@ struct Loop {
     connected: bool,
     held_zero: bool,
     safe_ticks: u64,
+    /// Lockstep ticks held until a logger caught up.
+    logger_waits: u64,
     last_force_n: f64,
     last_command_seq: u64,
     /// The stage stamps of the tick in progress, carried by the next sample.
@@ -524,6 +569,7 @@ impl Default for Loop {
             connected: false,
             held_zero: false,
             safe_ticks: 0,
+            logger_waits: 0,
             last_force_n: 0.0,
             last_command_seq: crane_ipc::NO_COMMAND,
             stages: Stamps::default(),

@@ -13,6 +13,9 @@
 //! second, so a power loss costs about a second more; the drain loop never waits for
 //! the disk. Draining that often keeps up with a lockstep run, which ticks far faster
 //! than 1 kHz (2048 samples in 10 ms).
+//! After every drain it says on `logged` how far it has read the sensor channel; a
+//! lockstep simulator keeps within half a buffer of that (`crate::io::pace`), so even
+//! a logger starved for longer than its buffer lasts at lockstep speed loses nothing.
 //! Gaps in `seq` on the tick channels are counted, recorded in the file as gap records
 //! and reported; a `seq` that goes backwards (a restarted publisher) is counted as a
 //! restart, and on the sensor channel (a restarted I/O process, whose `seq` starts at 0
@@ -34,7 +37,7 @@ use crate::runner::{self, Flow, Operator, Run, Scheduling, Setup, Task};
 use crate::status::Counters;
 use batch::{Log, Subs};
 use crane_config::Config;
-use crane_ipc::{ProcessKind, RequestSample, Rig};
+use crane_ipc::{LoggedSample, ProcessKind, RequestSample, Rig};
 use crane_runfile::{BlockEncoder, Compression};
 use crane_tick::{Shutdown, TimingStats, monotonic_ns, sleep_until_ns};
 use sink::{Sink, Stop, Syncer};
@@ -145,6 +148,8 @@ pub fn run_logger(
 /// The logger loop as a [`Task`]: one step is one drain of every channel.
 struct LoggerTask<'a> {
     subs: Subs,
+    /// How far it has read, for a lockstep simulator's pacing.
+    logged: crane_ipc::Pub<LoggedSample>,
     sink: Sink<File>,
     syncer: Syncer,
     log: Log,
@@ -178,6 +183,8 @@ impl<'a> LoggerTask<'a> {
                 .action()?
                 .observer(crane_ipc::channels::ACTION.max_buffer)?,
         };
+        // Not an observer's slot: nothing in the safety chain publishes `logged`.
+        let logged = rig.logged()?.publisher(rig)?;
         let path = &file.path;
         let header = record::header(config, &file.run_id, unix_ns(file.start), monotonic_ns());
         let mut out = File::create_new(path).map_err(|e| io_error("cannot create", path, e))?;
@@ -199,6 +206,7 @@ impl<'a> LoggerTask<'a> {
         let period_ns = DRAIN_NS.min(u64::from(config.logger.flush_interval_ms) * 1_000_000);
         Ok(LoggerTask {
             subs,
+            logged,
             sink: Sink::new(out, preamble.len() as u64, blocks),
             syncer,
             log: Log::new(),
@@ -265,6 +273,14 @@ impl Task for LoggerTask<'_> {
             self.stop = Some("a stop request");
         }
         self.log.drain_all(&self.subs)?;
+        if let Some(seq) = self.log.tracks[0].last() {
+            self.logged.send(LoggedSample {
+                pid: std::process::id(),
+                reserved: 0,
+                sensor_seq: seq,
+                stamp_ns: monotonic_ns(),
+            })?;
+        }
         self.check_disk();
         if self.stop.is_none() {
             self.log.flush(&mut self.sink);

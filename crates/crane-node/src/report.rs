@@ -40,6 +40,9 @@ pub struct ProcessReport {
     /// [`MAX_RETRYABLE_IN_A_ROW`](crate::fault::MAX_RETRYABLE_IN_A_ROW) in a row).
     #[serde(default)]
     pub device_retries: u64,
+    /// I/O, lockstep: ticks held until a logger had caught up (`crate::io::pace`).
+    #[serde(default)]
+    pub logger_waits: u64,
     /// Dead processes' iceoryx2 resources removed at start-up.
     pub cleaned_up: u64,
     /// Timing distributions, ns.
@@ -71,6 +74,7 @@ impl ProcessReport {
             safe: 0,
             stale: 0,
             device_retries: 0,
+            logger_waits: 0,
             cleaned_up,
             timing,
         }

@@ -52,6 +52,10 @@ impl SeqTrack {
         self.last = Some(seq);
         gap
     }
+    /// The newest `seq` seen.
+    pub(super) fn last(&self) -> Option<u64> {
+        self.last
+    }
 }
 
 /// Channel names by run-file id, for reports.
