@@ -607,10 +607,14 @@ fn bench_breaks_the_tick_into_stages_and_measures_its_floors() {
         .iter()
         .map(|r| r["what"].as_str().unwrap())
         .collect();
-    assert!(
-        ratios.contains(&"sensor-to-command p99 / bare hop p99"),
-        "{ratios:?}"
-    );
+    assert!(hop["publish"]["count"].as_u64().unwrap() > 500, "{hop}");
+    for r in [
+        "sensor-to-command p99 / bare hop p99",
+        "I/O work p50 / bare hop send + notify p50",
+        "supervisor work p50 / bare hop send + notify p50",
+    ] {
+        assert!(ratios.contains(&r), "{r}: {ratios:?}");
+    }
     let installed = Command::new("cyclictest").arg("--help").output().is_ok();
     if installed {
         for when in ["before", "after"] {

@@ -293,6 +293,7 @@ pub struct RawRuntime {
     pub max_answer_age_ms: i64,
     pub max_tick_lateness_ms: i64,
     pub command_budget_us: i64,
+    pub answer_spin_us: i64,
     pub lockstep_timeout_ms: i64,
     pub controller_wake: String,
     pub io_process: String,

@@ -262,6 +262,10 @@ fn whole_number_and_choice_fields_are_checked() {
             "runtime.command_budget_us = 1000 is not allowed: 10 <= value <= 950",
         ),
         (
+            "[runtime]\nanswer_spin_us = 201",
+            "runtime.answer_spin_us = 201 is not allowed: 0 <= value <= 200",
+        ),
+        (
             "[runtime.io]\npriority = 100",
             "runtime.io.priority = 100 is not allowed: 1 <= value <= 99",
         ),

@@ -13,8 +13,10 @@
 //!
 //! What it measures, per tick: `one_way` (sensor stamped to command stamped, the
 //! counterpart of the rig's sensor-to-command), `echo_wake` (sensor stamped to the echo
-//! awake), `round_trip` (sensor stamped to the pinger holding the answer) and the
-//! pinger's wake-up lateness.
+//! awake), `round_trip` (sensor stamped to the pinger holding the answer), `publish`
+//! (sensor stamped to its notification sent: one sample sent and one listener
+//! notified, the least a process that answers a tick spends on it) and the pinger's
+//! wake-up lateness.
 
 use crate::error::NodeError;
 use crate::runner::{self, Flow, Operator, Run, Scheduling, Setup, Task};
@@ -63,6 +65,9 @@ pub struct HopReport {
     pub round_trip: Percentiles,
     /// Ping: wake-up lateness after the deadline.
     pub lateness: Percentiles,
+    /// Ping: sensor stamped to its notification sent (send + notify of one listener).
+    #[serde(default)]
+    pub publish: Percentiles,
 }
 
 /// Run one side of the hop on the rig of `config` (its own prefix: never a rig's).
@@ -112,6 +117,7 @@ struct HopTask<'a> {
     /// `lateness`: the pinger's; `latency`: one way; `compute`: round trip.
     stats: TimingStats,
     echo_wake: crane_tick::LatencyHistogram,
+    publish: crane_tick::LatencyHistogram,
 }
 
 impl<'a> HopTask<'a> {
@@ -141,6 +147,7 @@ impl<'a> HopTask<'a> {
             overruns: 0,
             stats: TimingStats::new(),
             echo_wake: crane_tick::LatencyHistogram::new(),
+            publish: crane_tick::LatencyHistogram::new(),
         };
         match role {
             HopRole::Ping { .. } => {
@@ -188,6 +195,7 @@ impl<'a> HopTask<'a> {
             ..SensorSample::default()
         })?;
         ready.notify()?;
+        self.publish.record_ns(monotonic_ns() - stamp_ns);
         if last {
             return Ok(Flow::Stop);
         }
@@ -297,6 +305,7 @@ impl Task for HopTask<'_> {
             echo_wake: self.echo_wake.summary(),
             round_trip: self.stats.compute.summary(),
             lateness: self.stats.lateness.summary(),
+            publish: self.publish.summary(),
         })
     }
 }

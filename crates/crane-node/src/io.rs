@@ -116,6 +116,8 @@ struct Timing {
     period_ns: u64,
     /// How long after its deadline a tick waits for its answers (real time).
     budget_ns: u64,
+    /// Real time: how long after publishing it looks for them before it sleeps.
+    spin_ns: u64,
     /// How long after its sample a tick waits for its answers (lockstep).
     lockstep_timeout_ns: u64,
     lockstep: bool,
@@ -178,6 +180,7 @@ impl<'a, D: IoDevice> IoTask<'a, D> {
         let timing = Timing {
             period_ns: (config.control.period_s * 1e9).round() as u64,
             budget_ns: u64::from(rt.command_budget_us) * 1000,
+            spin_ns: u64::from(rt.answer_spin_us) * 1000,
             lockstep_timeout_ns: Duration::from_millis(u64::from(rt.lockstep_timeout_ms)).as_nanos()
                 as u64,
             lockstep: opts.mode == Mode::Lockstep,
@@ -327,10 +330,14 @@ impl<'a, D: IoDevice> IoTask<'a, D> {
         published_ns: u64,
         deadline_ns: u64,
     ) -> Result<(), NodeError> {
-        let wait_until = if self.timing.lockstep {
-            published_ns + self.timing.lockstep_timeout_ns
+        let (wait_until, spin_until) = if self.timing.lockstep {
+            (published_ns + self.timing.lockstep_timeout_ns, 0)
         } else {
-            deadline_ns + self.timing.budget_ns
+            let wait_until = deadline_ns + self.timing.budget_ns;
+            (
+                wait_until,
+                wait_until.min(published_ns + self.timing.spin_ns),
+            )
         };
         let (newest, verdict) = (&mut self.newest, &mut self.verdict);
         loop {
@@ -351,6 +358,12 @@ impl<'a, D: IoDevice> IoTask<'a, D> {
             let now = monotonic_ns();
             if now >= wait_until {
                 return Ok(());
+            }
+            if now < spin_until {
+                // A bounded spin (`runtime.answer_spin_us`): look again without a
+                // system call.
+                std::hint::spin_loop();
+                continue;
             }
             self.ports
                 .answer

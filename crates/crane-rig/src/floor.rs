@@ -263,15 +263,32 @@ impl Ratio {
     }
 }
 
+/// The rig's figures that are compared with the floors.
+#[derive(Debug, Clone, Copy)]
+pub struct RigFigures {
+    /// The I/O process's sensor stamped to command published.
+    pub sensor_to_command: Percentiles,
+    /// The I/O tick's wake-up lateness.
+    pub tick_lateness: Percentiles,
+    /// The I/O process's own work per tick.
+    pub io_work: Percentiles,
+    /// The supervisor's own work per sample.
+    pub supervisor_work: Percentiles,
+}
+
 impl Floors {
     /// The rig's figures against the floors: sensor-to-command (p50 and p99) to the
-    /// bare hop's one way, sensor-to-command p99 and tick lateness p99 to cyclictest's
-    /// p99 before and after.
-    pub fn ratios(
-        &self,
-        sensor_to_command: &Percentiles,
-        tick_lateness: &Percentiles,
-    ) -> Vec<Ratio> {
+    /// bare hop's one way; the I/O process's and the supervisor's work p50 to the bare
+    /// hop's send + notify p50 (what publishing and waking one process costs); the
+    /// sensor-to-command p99 and the tick lateness p99 to cyclictest's p99 before and
+    /// after.
+    pub fn ratios(&self, rig: &RigFigures) -> Vec<Ratio> {
+        let RigFigures {
+            sensor_to_command,
+            tick_lateness,
+            io_work,
+            supervisor_work,
+        } = rig;
         let mut out = Vec::new();
         if let Some(h) = &self.bare_hop {
             out.extend(Ratio::of(
@@ -283,6 +300,16 @@ impl Floors {
                 "sensor-to-command p99 / bare hop p99".into(),
                 sensor_to_command.p99_ns,
                 h.one_way.p99_ns,
+            ));
+            out.extend(Ratio::of(
+                "I/O work p50 / bare hop send + notify p50".into(),
+                io_work.p50_ns,
+                h.publish.p50_ns,
+            ));
+            out.extend(Ratio::of(
+                "supervisor work p50 / bare hop send + notify p50".into(),
+                supervisor_work.p50_ns,
+                h.publish.p50_ns,
             ));
         }
         for (when, c) in [
@@ -357,7 +384,12 @@ mod tests {
             cyclictest_after: None,
             bare_hop: None,
         };
-        let r = floors.ratios(&p(40_000, 90_000), &p(20_000, 63_000));
+        let r = floors.ratios(&RigFigures {
+            sensor_to_command: p(40_000, 90_000),
+            tick_lateness: p(20_000, 63_000),
+            io_work: p(5_000, 9_000),
+            supervisor_work: p(4_000, 8_000),
+        });
         assert_eq!(r.len(), 2);
         assert_eq!(r[0].what, "sensor-to-command p99 / cyclictest p99 before");
         assert!((r[0].ratio - 1.5).abs() < 1e-12);

@@ -3,7 +3,7 @@
 
 use crate::RigError;
 use crate::children::ChildEnd;
-use crate::floor::{Floors, Ratio};
+use crate::floor::{Floors, Ratio, RigFigures};
 use crane_node::{LoggerReport, ProcessReport};
 use crane_runs::stages::{self, StageTiming};
 use crane_runs::{MonitorCounts, Scoring};
@@ -257,11 +257,18 @@ impl BenchResult {
         let sup = find(o, "crane-supervisor");
         let sensor_to_command = sim.map(|s| s.timing.latency).unwrap_or_default();
         let tick_lateness = sim.map(|s| s.timing.lateness).unwrap_or_default();
+        let io_work = sim.map(|s| s.timing.compute).unwrap_or_default();
+        let supervisor_work = sup.map(|s| s.timing.compute).unwrap_or_default();
         BenchResult {
-            supervisor_compute: sup.map(|s| s.timing.compute).unwrap_or_default(),
-            ratios: floors
-                .as_ref()
-                .map_or_else(Vec::new, |f| f.ratios(&sensor_to_command, &tick_lateness)),
+            supervisor_compute: supervisor_work,
+            ratios: floors.as_ref().map_or_else(Vec::new, |f| {
+                f.ratios(&RigFigures {
+                    sensor_to_command,
+                    tick_lateness,
+                    io_work,
+                    supervisor_work,
+                })
+            }),
             floors,
             ticks: sim.map_or(0, |s| s.ticks),
             scheduling: o
@@ -354,6 +361,7 @@ fn floors_table(f: &Floors, ratios: &[Ratio]) -> String {
         out.push_str(&row("bare hop, one way", &h.one_way));
         out.push_str(&row("bare hop, echo wake-up", &h.echo_wake));
         out.push_str(&row("bare hop, round trip", &h.round_trip));
+        out.push_str(&row("bare hop, send + notify", &h.publish));
         out.push_str(&format!(
             "  bare hop: {} samples, {} unanswered within the budget ({})\n",
             h.samples, h.unanswered, h.scheduling

@@ -28,6 +28,10 @@ pub struct RuntimeConfig {
     /// Real time: how long after its deadline the I/O process waits for the answers of
     /// its tick before it applies the latest fresh command, microseconds, `10..=950`.
     pub command_budget_us: u32,
+    /// Real time: how long after publishing its sample the I/O process looks for the
+    /// answers without blocking (a bounded spin) before it sleeps on the `answer`
+    /// event, microseconds, `0..=200`; 0 (the default) never spins.
+    pub answer_spin_us: u32,
     /// Lockstep: how long the simulator waits for an answer before counting a miss,
     /// milliseconds, `1..=60000`.
     pub lockstep_timeout_ms: u32,
@@ -147,6 +151,7 @@ pub(super) fn check(c: &mut Checker, r: At<&RawRuntime>) -> RuntimeConfig {
         max_answer_age_ms: c.int(&at!(r.max_answer_age_ms), 1, 1000) as u32,
         max_tick_lateness_ms: c.int(&at!(r.max_tick_lateness_ms), 1, 1000) as u32,
         command_budget_us: c.int(&at!(r.command_budget_us), 10, 950) as u32,
+        answer_spin_us: c.int(&at!(r.answer_spin_us), 0, 200) as u32,
         lockstep_timeout_ms: c.int(&at!(r.lockstep_timeout_ms), 1, 60_000) as u32,
         controller_wake,
         poll_offset_us: c.int(&at!(r.poll_offset_us), 0, 900) as u32,
