@@ -219,7 +219,11 @@ fn the_help_states_the_exit_codes() {
 #[test]
 fn every_shipped_config_checks() {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("config");
-    let mut files = vec![dir.join("sim.toml"), dir.join("rig-fake.toml")];
+    let mut files = vec![
+        dir.join("sim.toml"),
+        dir.join("rig-fake.toml"),
+        dir.join("placement-2cpu.toml"),
+    ];
     for entry in std::fs::read_dir(dir.join("scenarios")).expect("config/scenarios") {
         files.push(entry.expect("entry").path());
     }
