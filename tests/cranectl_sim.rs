@@ -124,6 +124,72 @@ fn bad_input_exits_with_code_2_and_names_the_field() {
     std::fs::remove_dir_all(dir).ok();
 }
 
+/// `--set KEY=VALUE` is one more layer on every command that takes `--config`: after
+/// the file, in order, checked like it, and an error names the argument and the key.
+#[test]
+fn set_lays_single_keys_over_the_config_and_is_checked_like_it() {
+    let dir = scratch("set");
+    let path = dir.join("layer.toml");
+    std::fs::write(
+        &path,
+        "[plant]\npayload_mass_kg = 0.9\n[runtime.io]\ncpu = 0\n",
+    )
+    .expect("write");
+    let file = path.to_str().expect("utf8");
+    let out = cranectl(&[
+        "config",
+        "show",
+        "--config",
+        file,
+        "--set",
+        "plant.payload_mass_kg=1.3",
+        "--set",
+        "runtime.io.priority=85",
+    ]);
+    let shown = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(shown.contains("payload_mass_kg = 1.3"), "{shown}");
+    assert!(shown.contains("priority = 85"), "{shown}");
+    assert!(
+        shown.contains("cpu = 0"),
+        "the file's key beside it stays: {shown}"
+    );
+
+    // The simulation runs with it: the same as the file saying so.
+    let by_set = json(&["sim", "--set", "control.controller=lqr", "--json"]);
+    assert_eq!(by_set["controller"], "lqr", "{by_set}");
+    let lqr = dir.join("lqr.toml");
+    std::fs::write(&lqr, "[control]\ncontroller = \"lqr\"\n").expect("write");
+    let by_file = json(&["sim", "--config", lqr.to_str().expect("utf8"), "--json"]);
+    assert_eq!(by_set["transport_time_s"], by_file["transport_time_s"]);
+
+    for (args, says) in [
+        (
+            &["sim", "--set", "plant.payload_mass_kg=-1"][..],
+            "--set plant.payload_mass_kg=-1: plant.payload_mass_kg = -1 is not allowed",
+        ),
+        (&["sim", "--set", "plant.no_such_key=1"], "no_such_key"),
+        (
+            &["sim", "--set", "payload_mass_kg"],
+            "--set payload_mass_kg: no `=`",
+        ),
+        (
+            &["config", "check", "--set", "runtime.answer_spin_us=900"],
+            "runtime.answer_spin_us = 900 is not allowed: 0 <= value <= 200",
+        ),
+    ] {
+        let out = cranectl(args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(says), "{args:?}: {err}");
+    }
+    std::fs::remove_dir_all(dir).ok();
+}
+
 #[test]
 fn config_show_prints_a_file_that_checks() {
     let out = cranectl(&["config", "show"]);

@@ -131,6 +131,23 @@ fn a_lockstep_minute_is_logged_whole_and_replays_bit_for_bit() {
         lqr.to_str().unwrap(),
     ]));
     assert!(what_if.contains("first differs at tick"), "{what_if}");
+    // The same what-if from a `--set`: named as such, the same first difference.
+    let by_set = ok(&cranectl(&[
+        "replay",
+        file.to_str().unwrap(),
+        "--set",
+        "control.controller=lqr",
+    ]));
+    assert!(
+        by_set.contains("with --set control.controller=lqr laid over"),
+        "{by_set}"
+    );
+    let first = |t: &str| {
+        t.lines()
+            .find(|l| l.contains("first differs"))
+            .map(str::to_owned)
+    };
+    assert_eq!(first(&by_set), first(&what_if));
 
     let csv = dir.join("csv");
     ok(&cranectl(&[

@@ -93,14 +93,7 @@ impl Config {
             Ok(toml::Value::Table(t)) => t,
             _ => toml::Table::new(),
         };
-        for (k, v) in overrides {
-            match (base.get_mut(&k), v) {
-                (Some(toml::Value::Table(b)), toml::Value::Table(u)) => b.extend(u),
-                (_, v) => {
-                    base.insert(k, v);
-                }
-            }
-        }
+        crate::layer::merge(&mut base, overrides, &mut Vec::new());
         let mut cfg = Config::from_table(base, source_name)?;
         cfg.source_name = self.source_name.clone();
         Ok(cfg)

@@ -60,14 +60,34 @@ fn unit_hint(message: &str) -> Option<String> {
     })
 }
 
-fn merge(base: &mut toml::Table, user: toml::Table, path: &mut Vec<String>) {
+/// Lay `user` over `base`, table by table; the tables of [`REPLACED_WHOLE`] are taken
+/// whole from `user` (a file's semantics).
+pub(crate) fn merge(base: &mut toml::Table, user: toml::Table, path: &mut Vec<String>) {
+    merge_with(base, user, path, true);
+}
+
+/// Lay `user` over `base` key by key, into every table (a `--set`'s semantics: one key
+/// changes, whatever table it is in).
+pub(crate) fn merge_keys(base: &mut toml::Table, user: toml::Table) {
+    merge_with(base, user, &mut Vec::new(), false);
+}
+
+fn merge_with(
+    base: &mut toml::Table,
+    user: toml::Table,
+    path: &mut Vec<String>,
+    alternatives_whole: bool,
+) {
     for (key, value) in user {
         path.push(key.clone());
-        let whole = REPLACED_WHOLE
-            .iter()
-            .any(|p| p.len() == path.len() && p.iter().zip(path.iter()).all(|(a, b)| a == b));
+        let whole = alternatives_whole
+            && REPLACED_WHOLE
+                .iter()
+                .any(|p| p.len() == path.len() && p.iter().zip(path.iter()).all(|(a, b)| a == b));
         match (base.get_mut(&key), value) {
-            (Some(toml::Value::Table(b)), toml::Value::Table(u)) if !whole => merge(b, u, path),
+            (Some(toml::Value::Table(b)), toml::Value::Table(u)) if !whole => {
+                merge_with(b, u, path, alternatives_whole)
+            }
             (_, value) => {
                 base.insert(key, value);
             }

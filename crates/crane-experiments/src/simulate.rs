@@ -4,6 +4,7 @@
 
 use crane_config::{Config, ConfigError};
 use crane_metrics::Metrics;
+use crane_runs::summary::{RunSummary, Scored};
 use crane_simulator::TickRecord;
 
 /// One move of the configured controller on the configured simulated crane, from the
@@ -17,4 +18,17 @@ pub fn simulate(
     observe: impl FnMut(&TickRecord),
 ) -> Result<Metrics, ConfigError> {
     crane_runs::simulate::simulate_moves(config, config.plant.initial, &[], ticks, observe)
+}
+
+/// The score of a simulated move as `cranectl sim` gives it: from the configured
+/// initial position to `control.target_m`, on the true state, with its ratio to the
+/// physically shortest move on the configured plant.
+pub fn score(config: &Config, metrics: Metrics) -> RunSummary {
+    RunSummary::new(
+        config,
+        config.plant.initial.x_m,
+        config.control.target_m,
+        metrics,
+        Scored::TrueState,
+    )
 }

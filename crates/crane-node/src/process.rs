@@ -14,6 +14,10 @@ pub struct CommonArgs {
     /// Configuration file (default: the built-in config/sim.toml).
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
+    /// One setting laid over the configuration, as section.key=value (a TOML value; a
+    /// bare word is a string), checked like the file; repeatable, the last one wins.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
     /// iceoryx2 service prefix (default: runtime.service_prefix in the config).
     #[arg(long, value_name = "NAME")]
     pub prefix: Option<String>,
@@ -60,7 +64,9 @@ pub fn quiet_iceoryx2() {
 /// built-in one), with `--prefix` laid over it (checked like the file: an error names
 /// the flag, the value and the allowed form).
 pub fn load_config(args: &CommonArgs) -> Result<Config, String> {
-    let config = Config::load_or_default(args.config.as_deref()).map_err(|e| e.to_string())?;
+    let config = Config::load_or_default(args.config.as_deref())
+        .and_then(|c| c.with_settings(&args.set))
+        .map_err(|e| e.to_string())?;
     if let Some(path) = &config.runtime.iceoryx2_config {
         crane_ipc::use_iceoryx2_config(path).map_err(|e| e.to_string())?;
     }

@@ -79,6 +79,8 @@ pub struct Series {
     pub color: Rgb,
     /// Dashed (references, bounds) instead of solid (data).
     pub dashed: bool,
+    /// Unjoined dots (a scatter of runs) instead of a line; every point is drawn.
+    pub markers: bool,
 }
 
 impl Series {
@@ -89,6 +91,15 @@ impl Series {
             points,
             color,
             dashed: false,
+            markers: false,
+        }
+    }
+
+    /// Dots, not joined: one per point, in any order (a scatter of runs).
+    pub fn markers(label: impl Into<String>, points: Vec<(f64, f64)>, color: Rgb) -> Self {
+        Series {
+            markers: true,
+            ..Series::line(label, points, color)
         }
     }
 
@@ -391,11 +402,19 @@ fn draw_panel<DB: DrawingBackend>(
     for s in &panel.series {
         let color = RGBColor(s.color.0, s.color.1, s.color.2);
         let style = ShapeStyle::from(&color).stroke_width(2);
-        let points: Vec<(f64, f64)> = decimate(&s.points, max_points)
+        let kept = if s.markers {
+            s.points.clone()
+        } else {
+            decimate(&s.points, max_points)
+        };
+        let points: Vec<(f64, f64)> = kept
             .into_iter()
             .filter(|(t, y)| t.is_finite() && y.is_finite())
             .collect();
         let anno = match (s.dashed, lines) {
+            _ if s.markers => {
+                chart.draw_series(points.iter().map(|&p| Circle::new(p, 3, style.filled())))?
+            }
             (true, _) => chart.draw_series(DashedLineSeries::new(points, 8, 5, style))?,
             (false, Lines::Polylines) => chart.draw_series(LineSeries::new(points, style))?,
             (false, Lines::Segments) => chart.draw_series(

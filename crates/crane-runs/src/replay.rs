@@ -70,8 +70,13 @@ impl std::error::Error for NothingToReplay {}
 /// controller restarts with its I/O process, docs/operations.md). A record with nothing
 /// to compare is an error ([`NothingToReplay`]); a replay that differs from the record is
 /// not: [`Replayed::divergence`] says where. With `overrides` (a configuration layer
-/// over the recorded one) the replay is a what-if, [`Replayed::what_if`].
-pub fn replay(r: &Run, overrides: Option<&Path>) -> Result<Replayed, RunsError> {
+/// over the recorded one) or `settings` (`--set KEY=VALUE`, after it) the replay is a
+/// what-if, [`Replayed::what_if`].
+pub fn replay(
+    r: &Run,
+    overrides: Option<&Path>,
+    settings: &[String],
+) -> Result<Replayed, RunsError> {
     let mut warnings = Vec::new();
     let config = match overrides {
         None => r.config.clone(),
@@ -86,7 +91,14 @@ pub fn replay(r: &Run, overrides: Option<&Path>) -> Result<Replayed, RunsError> 
             })?;
             r.config.with_overrides(layer, &p.display().to_string())?
         }
-    };
+    }
+    .with_settings(settings)?;
+    // What was laid over the record, as the what-if names it.
+    let laid_over: Vec<String> = overrides
+        .map(|p| p.display().to_string())
+        .into_iter()
+        .chain(settings.iter().map(|a| format!("--set {a}")))
+        .collect();
     let lives = lifetimes(r);
     let start_ns = r.file.header.start_monotonic_ns;
     let mut forces = ForcePair::default();
@@ -184,9 +196,17 @@ pub fn replay(r: &Run, overrides: Option<&Path>) -> Result<Replayed, RunsError> 
         stopped_at_gap: cuts.first().map(|c| c.1),
         lifetimes: lives.len(),
     };
-    let what_if = match overrides {
-        None => None,
-        Some(layer) => Some(what_if(r, &config, layer, &forces, &outcome, period_ns)?),
+    let what_if = if laid_over.is_empty() {
+        None
+    } else {
+        Some(what_if(
+            r,
+            &config,
+            &laid_over.join(" "),
+            &forces,
+            &outcome,
+            period_ns,
+        )?)
     };
     Ok(Replayed {
         outcome,
@@ -265,7 +285,7 @@ fn rms(sum_sq: f64, n: u64) -> f64 {
 fn what_if(
     r: &Run,
     config: &Config,
-    layer: &Path,
+    layer: &str,
     forces: &ForcePair,
     outcome: &ReplayOutcome,
     period_ns: u64,
@@ -282,7 +302,7 @@ fn what_if(
         first_differing: outcome.first_divergence,
     };
     Ok(WhatIf {
-        layer: layer.to_path_buf(),
+        layer: layer.to_string(),
         recorded_controller: r.config.control.kind.name(),
         what_if_controller: config.control.kind.name(),
         difference,
@@ -468,8 +488,9 @@ pub struct ReplayOutcome {
 /// `replay --config`: what the other controller or gains would have done.
 #[derive(Debug, Serialize)]
 pub struct WhatIf {
-    /// The configuration layer laid over the recorded configuration.
-    pub layer: PathBuf,
+    /// What was laid over the recorded configuration: the layer file, then the
+    /// `--set` arguments.
+    pub layer: String,
     /// The controller of the record.
     pub recorded_controller: &'static str,
     /// The controller of the what-if.
@@ -542,9 +563,7 @@ impl std::fmt::Display for WhatIf {
             f,
             "what-if: the recorded sensor samples through {} with {} laid over the \
              recorded {} (open loop)",
-            self.what_if_controller,
-            self.layer.display(),
-            self.recorded_controller
+            self.what_if_controller, self.layer, self.recorded_controller
         )?;
         write!(
             f,

@@ -58,6 +58,21 @@ pub enum Command {
     ///
     /// Example: cranectl limit --target 0.4 --max-swing-deg 1.69
     Limit(LimitArgs),
+    /// Run the offline simulation over a grid or a random sample of parameters, on
+    /// every core, and write one row per run.
+    ///
+    /// Each --vary KEY=LO..HI:N is a grid of N points from LO to HI (every combination
+    /// of the grids is run), or with --samples N --seed S, KEY=LO..HI is a range each
+    /// run draws its value from, uniformly. Each run is `cranectl sim --set KEY=VALUE
+    /// ...` for --duration seconds, bit for bit; the rows (the values and every metric,
+    /// settled time and the ratio to the physically shortest move included) go to
+    /// OUT/sweep.csv and OUT/sweep.json, and the summary (spread and worst run of each
+    /// metric) to the terminal. --shard I/N runs the I-th of N disjoint slices, for
+    /// machines beyond this one; `cranectl sweep merge` joins them (docs/tuning.md).
+    ///
+    /// Example: cranectl sweep --vary plant.payload_mass_kg=0.84..1.56:9 --vary
+    /// plant.friction.coulomb_n=0.5..2.5:5 --out sweeps/mass-friction --plot sweeps/mass-friction
+    Sweep(SweepArgs),
     /// Start the simulated rig as separate processes over iceoryx2 and make one move.
     ///
     /// Starts crane-sim and crane-controller as child processes on a fresh service
@@ -189,6 +204,8 @@ pub enum ConfigCommand {
         /// Configuration file (default: the built-in config/sim.toml).
         #[arg(long, value_name = "FILE")]
         config: Option<PathBuf>,
+        #[command(flatten)]
+        settings: Settings,
     },
     /// Check a configuration, including the controller design; exit code 2 if bad.
     ///
@@ -198,6 +215,8 @@ pub enum ConfigCommand {
         /// built-in config/sim.toml).
         #[arg(long, value_name = "FILE")]
         config: Option<PathBuf>,
+        #[command(flatten)]
+        settings: Settings,
         /// Deprecated: the file as a positional argument (`config check FILE`); use
         /// --config FILE, as every other command does.
         #[arg(value_name = "FILE", hide = true, conflicts_with = "config")]
@@ -238,10 +257,89 @@ pub enum OnOff {
 
 /// What every simulated move needs: the configuration, the target, the duration.
 #[derive(Debug, Args)]
+#[command(args_conflicts_with_subcommands = true)]
+pub struct SweepArgs {
+    #[command(subcommand)]
+    pub command: Option<SweepCommand>,
+    /// Configuration file the runs vary (default: the built-in config/sim.toml).
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    #[command(flatten)]
+    pub settings: Settings,
+    /// A varied key: KEY=LO..HI:N, a grid of N points (LO and HI included), or
+    /// KEY=LO..HI with --samples, a range. Repeatable.
+    #[arg(long, value_name = "KEY=LO..HI[:N]")]
+    pub vary: Vec<String>,
+    /// Random sample: this many runs, each value uniform in its --vary range.
+    #[arg(long, value_name = "N")]
+    pub samples: Option<usize>,
+    /// Seed of the random sample (the same seed, the same runs, on any machine).
+    #[arg(long, value_name = "S", default_value_t = 1, requires = "samples")]
+    pub seed: u64,
+    /// Simulated time of each run, seconds.
+    #[arg(long, value_name = "SECONDS", default_value_t = 10.0)]
+    pub duration: f64,
+    /// Worker threads (default: one per CPU).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1024))]
+    pub threads: Option<u32>,
+    /// Run only the I-th of N disjoint slices of the runs (run r is in slice r % N + 1).
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
+    /// Directory for sweep.csv and sweep.json (created; existing files are not
+    /// overwritten).
+    #[arg(long, value_name = "DIR", default_value = "sweep")]
+    pub out: PathBuf,
+    /// Also draw each metric against each varied key, and settled time against the
+    /// largest swing for all runs, as PNG and SVG into DIR.
+    #[arg(long, value_name = "DIR")]
+    pub plot: Option<PathBuf>,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum SweepCommand {
+    /// Join the shards of one sweep (their sweep.json, or the directories holding it)
+    /// into the result the unsharded sweep gives: the same rows, the same summary.
+    ///
+    /// Example: cranectl sweep merge shards/*/ --out sweeps/whole
+    Merge(SweepMergeArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct SweepMergeArgs {
+    /// The shards' sweep.json files, or the directories that hold them.
+    #[arg(value_name = "SHARD", required = true)]
+    pub shards: Vec<PathBuf>,
+    /// Directory for the merged sweep.csv and sweep.json.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Also draw the plots of the whole sweep into DIR.
+    #[arg(long, value_name = "DIR")]
+    pub plot: Option<PathBuf>,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `--set KEY=VALUE`: settings laid over the configuration, after `--config`.
+#[derive(Debug, Args, Clone, Default)]
+pub struct Settings {
+    /// One setting laid over the configuration, as section.key=value (a TOML value; a
+    /// bare word is a string), checked like the file; repeatable, the last one wins.
+    /// Example: --set plant.payload_mass_kg=1.2 --set control.controller=lqr
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+}
+
+#[derive(Debug, Args)]
 pub struct RunArgs {
     /// Configuration file (default: the built-in config/sim.toml).
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
+    #[command(flatten)]
+    pub settings: Settings,
     /// Target trolley position in metres (default: control.target_m in the config).
     #[arg(long, value_name = "METRES", allow_negative_numbers = true)]
     pub target: Option<f64>,
@@ -303,6 +401,8 @@ pub struct LimitArgs {
     /// initial position and the force limit control.max_force_n.
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
+    #[command(flatten)]
+    pub settings: Settings,
     /// Target trolley position in metres (default: control.target_m); the move starts
     /// at plant.initial.x_m.
     #[arg(long, value_name = "METRES", allow_negative_numbers = true)]
@@ -473,6 +573,8 @@ pub struct RigSelect {
     /// runtime.service_prefix names the rig.
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
+    #[command(flatten)]
+    pub settings: Settings,
     /// iceoryx2 service prefix (default: runtime.service_prefix in the config).
     #[arg(long, value_name = "NAME")]
     pub prefix: Option<String>,
@@ -521,6 +623,8 @@ pub struct DoctorArgs {
     /// Configuration file whose runtime.* priorities are checked (default: built in).
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
+    #[command(flatten)]
+    pub settings: Settings,
     /// Remove the iceoryx2 resources left by dead processes.
     #[arg(long)]
     pub clean: bool,
@@ -567,6 +671,8 @@ pub struct ReplayArgs {
     /// controller): a what-if instead of the bit-for-bit check.
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
+    #[command(flatten)]
+    pub settings: Settings,
     /// Print the outcome as JSON.
     #[arg(long)]
     pub json: bool,
@@ -586,6 +692,8 @@ pub struct ProbeArgs {
     /// Configuration with the `[gts400]` table (library path, axis, encoders).
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
+    #[command(flatten)]
+    pub settings: Settings,
     /// Print this many readings, then stop (default: until Ctrl-C).
     #[arg(long, value_name = "N")]
     pub count: Option<u64>,

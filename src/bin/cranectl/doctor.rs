@@ -8,7 +8,7 @@ use crane_deploy::doctor::{self, DoctorOptions};
 
 /// Run every check, print the report, fail (exit 1) if any check failed.
 pub fn run(args: &DoctorArgs) -> Result<(), Failure> {
-    let config = crate::load(args.config.as_deref())?;
+    let config = crate::load(args.config.as_deref(), &args.settings)?;
     // iceoryx2 logs to stderr; the report says what matters.
     iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Error);
     let report = doctor::run(&config.runtime, &DoctorOptions { clean: args.clean });

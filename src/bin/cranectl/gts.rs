@@ -37,7 +37,7 @@ pub fn status_names(word: i64) -> String {
 }
 
 pub fn probe(args: &ProbeArgs) -> Result<(), Failure> {
-    let config = crate::load(args.config.as_deref())?;
+    let config = crate::load(args.config.as_deref(), &args.settings)?;
     let g = &config.gts400;
     let gts = Gts::load(&g.library).map_err(board)?;
     gts.open(g.channel, g.param).map_err(board)?;

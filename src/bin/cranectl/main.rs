@@ -18,6 +18,7 @@ mod rig;
 mod runs;
 mod safety;
 mod sim;
+mod sweep;
 
 use clap::Parser;
 use cli::{Cli, Command, ConfigCommand};
@@ -121,8 +122,8 @@ fn die_quietly_on_a_closed_pipe() {
 /// The configuration named by `--config`, else by `CRANE_CONFIG` (the installed rig's
 /// `/etc/crane/crane.toml`, docs/operations.md), else the built-in one; with its iceoryx2
 /// configuration in use from here on.
-fn load(path: Option<&std::path::Path>) -> Result<Config, Failure> {
-    let config = Config::load_or_default(path)?;
+fn load(path: Option<&std::path::Path>, settings: &cli::Settings) -> Result<Config, Failure> {
+    let config = Config::load_or_default(path)?.with_settings(&settings.set)?;
     if let Some(iceoryx2) = &config.runtime.iceoryx2_config {
         crane_ipc::use_iceoryx2_config(iceoryx2).map_err(|e| Failure::Input(e.to_string()))?;
     }
@@ -132,26 +133,33 @@ fn load(path: Option<&std::path::Path>) -> Result<Config, Failure> {
 fn run(cli: Cli) -> Result<(), Failure> {
     match cli.command {
         Command::Sim(args) => {
-            let config = load(args.run.config.as_deref())?;
+            let config = load(args.run.config.as_deref(), &args.run.settings)?;
             sim::run(&config, &args)
         }
         Command::Compare(args) => {
-            let config = load(args.run.config.as_deref())?;
+            let config = load(args.run.config.as_deref(), &args.run.settings)?;
             compare::run(&config, &args)
         }
         Command::Limit(args) => {
-            let config = load(args.config.as_deref())?;
+            let config = load(args.config.as_deref(), &args.settings)?;
             limit::run(&config, &args)
         }
+        Command::Sweep(args) => match &args.command {
+            Some(cli::SweepCommand::Merge(m)) => sweep::merge(m),
+            None => {
+                let config = load(args.config.as_deref(), &args.settings)?;
+                sweep::run(&config, &args)
+            }
+        },
         Command::Doctor(args) => doctor::run(&args),
         Command::Install(args) => install::install(&args),
         Command::Uninstall(args) => install::uninstall(&args),
         Command::Run(args) => {
-            let config = load(args.rig.run.config.as_deref())?;
+            let config = load(args.rig.run.config.as_deref(), &args.rig.run.settings)?;
             rig::run(&config, &args)
         }
         Command::Bench(args) => {
-            let config = load(args.rig.run.config.as_deref())?;
+            let config = load(args.rig.run.config.as_deref(), &args.rig.run.settings)?;
             rig::bench(&config, &args)
         }
         Command::Move(args) => operate::move_to(&args),
@@ -164,10 +172,15 @@ fn run(cli: Cli) -> Result<(), Failure> {
         Command::Gts {
             command: cli::GtsCommand::Probe(args),
         } => gts::probe(&args),
-        Command::Replay(args) => runs::replay(&args.run, args.config.as_deref(), args.json),
+        Command::Replay(args) => runs::replay(
+            &args.run,
+            args.config.as_deref(),
+            &args.settings.set,
+            args.json,
+        ),
         Command::Config { command } => match command {
-            ConfigCommand::Show { config } => {
-                let config = load(config.as_deref())?;
+            ConfigCommand::Show { config, settings } => {
+                let config = load(config.as_deref(), &settings)?;
                 print!(
                     "# effective configuration, from {}\n{}",
                     config.source_name,
@@ -175,14 +188,19 @@ fn run(cli: Cli) -> Result<(), Failure> {
                 );
                 Ok(())
             }
-            ConfigCommand::Check { config, file } => {
+            ConfigCommand::Check {
+                config,
+                settings,
+                file,
+            } => {
                 if file.is_some() {
                     eprintln!(
                         "warning: `cranectl config check FILE` is deprecated: use `cranectl \
                          config check --config FILE`, as every other command takes it"
                     );
                 }
-                let config = Config::load_or_default(config.or(file).as_deref())?;
+                let config = Config::load_or_default(config.or(file).as_deref())?
+                    .with_settings(&settings.set)?;
                 config.control.build(&config.source_name)?;
                 config
                     .control

@@ -22,7 +22,7 @@ pub fn prefix(rig: &RigSelect) -> Result<String, Failure> {
 
 /// The rig's prefix and its configuration.
 pub fn selected(rig: &RigSelect) -> Result<(String, crane_config::Config), Failure> {
-    let config = crate::load(rig.config.as_deref())?;
+    let config = crate::load(rig.config.as_deref(), &rig.settings)?;
     let prefix = rig
         .prefix
         .clone()

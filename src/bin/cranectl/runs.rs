@@ -81,8 +81,13 @@ pub fn report(run: &Path, plot: Option<&Path>, json: bool) -> Result<(), Failure
 
 /// `cranectl replay RUN [--config LAYER] [--json]`: exit code 1 if the replay differs
 /// from the record; with `--config` a what-if, which is expected to differ (exit 0).
-pub fn replay(run: &Path, overrides: Option<&Path>, json: bool) -> Result<(), Failure> {
-    let replayed = replay::replay(&load(run)?, overrides)?;
+pub fn replay(
+    run: &Path,
+    overrides: Option<&Path>,
+    settings: &[String],
+    json: bool,
+) -> Result<(), Failure> {
+    let replayed = replay::replay(&load(run)?, overrides, settings)?;
     for w in &replayed.warnings {
         eprintln!("warning: {w}");
     }

@@ -5,7 +5,7 @@ use crate::cli::SimArgs;
 use crate::moves;
 use crane_config::Config;
 use crane_runs::Trajectory;
-use crane_runs::summary::{self as report, RunSummary, Scored};
+use crane_runs::summary as report;
 
 pub fn run(config: &Config, args: &SimArgs) -> Result<(), Failure> {
     moves::check_duration(args.run.duration)?;
@@ -21,13 +21,7 @@ pub fn run(config: &Config, args: &SimArgs) -> Result<(), Failure> {
     let metrics = moves::simulate(&config, ticks, |rec| trajectory.write(rec))?;
     let written = trajectory.finish()?;
 
-    let summary = RunSummary::new(
-        &config,
-        config.plant.initial.x_m,
-        config.control.target_m,
-        metrics,
-        Scored::TrueState,
-    );
+    let summary = crane_experiments::score(&config, metrics);
     let text = if args.json {
         format!("{}\n", report::json(&summary))
     } else {
