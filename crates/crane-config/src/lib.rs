@@ -52,7 +52,7 @@ pub use checked::{
     MetricsConfig, PlantConfig, ProcessRealtime, RuntimeConfig, SimulationConfig, SupervisorConfig,
     WakeMode,
 };
-pub use overlay::{control_layer, setting_layer};
+pub use overlay::{control_layer, layer_with_settings, setting_layer};
 
 use std::fmt;
 use std::path::Path;

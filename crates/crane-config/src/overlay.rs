@@ -48,6 +48,18 @@ pub fn setting_layer(assignment: &str) -> Result<toml::Table, ConfigError> {
     Ok(layer)
 }
 
+/// `layer` with each `--set KEY=VALUE` laid into it (as [`Config::with_settings`] lays
+/// them over a configuration): a file that `--config` takes and that says the same.
+pub fn layer_with_settings(
+    mut layer: toml::Table,
+    assignments: &[String],
+) -> Result<toml::Table, ConfigError> {
+    for a in assignments {
+        crate::layer::merge_keys(&mut layer, setting_layer(a)?);
+    }
+    Ok(layer)
+}
+
 impl Config {
     /// This configuration with each `--set KEY=VALUE` laid over it in turn, one key
     /// each (into any table, even one a file replaces whole), and checked again like a

@@ -7,7 +7,9 @@
 //!   the paper's hardware figures, with the paper's plots (Fig. 2-10), the text and
 //!   Markdown tables and the rewriting of the results page between its markers;
 //! - [`sweep`]: parameter sweeps of the offline simulation (`cranectl sweep`): the runs
-//!   of a grid or a seeded sample, the shards, one run, the summary, the merge.
+//!   of a grid or a seeded sample, the shards, one run, the summary, the merge;
+//! - [`tune`]: the gains of a controller searched (Nelder-Mead) for the least worst
+//!   settled time over a robustness set, within constraints (`cranectl tune`).
 //!
 //! It prints nothing: results come back as data with a text form
 //! ([`std::fmt::Display`]) and a JSON one, and failures as [`ExperimentsError`].
@@ -21,6 +23,7 @@ mod results_page;
 mod simulate;
 pub mod sweep;
 mod text;
+pub mod tune;
 
 pub use compare::{CompareOptions, Comparison, compare};
 pub use error::ExperimentsError;

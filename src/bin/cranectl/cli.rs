@@ -73,6 +73,21 @@ pub enum Command {
     /// Example: cranectl sweep --vary plant.payload_mass_kg=0.84..1.56:9 --vary
     /// plant.friction.coulomb_n=0.5..2.5:5 --out sweeps/mass-friction --plot sweeps/mass-friction
     Sweep(SweepArgs),
+    /// Search a controller's gains for the least worst settled time over a robustness
+    /// set, within constraints, and write them as a configuration layer.
+    ///
+    /// The set is the configured plant and each alone: payload and trolley mass -30 %
+    /// and +30 %, Coulomb friction 4.4 N, sensor noise. The constraints hold on every
+    /// case: the largest swing, the peak force, the final error, and with --eq15 the
+    /// eq. (15) envelopes. The search, in the gains' logarithms, scans each gain across
+    /// its range from the configuration's gains, then polishes with Nelder-Mead, for at
+    /// most --max-evals evaluations in all; it prints its path
+    /// and the table of every case before and after, and writes --out only when the
+    /// result meets every constraint and passes `cranectl config check`
+    /// (docs/tuning.md).
+    ///
+    /// Example: cranectl tune --controller lqr --max-evals 80 --out lqr-tuned.toml
+    Tune(TuneArgs),
     /// Start the simulated rig as separate processes over iceoryx2 and make one move.
     ///
     /// Starts crane-sim and crane-controller as child processes on a fresh service
@@ -294,6 +309,52 @@ pub struct SweepArgs {
     #[arg(long, value_name = "DIR")]
     pub plot: Option<PathBuf>,
     /// Print the summary as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct TuneArgs {
+    /// Configuration file whose gains are the start (default: the built-in
+    /// config/sim.toml); the written layer holds it, the --set values and the gains.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    #[command(flatten)]
+    pub settings: Settings,
+    /// The controller whose gains are searched (default: control.controller).
+    #[arg(long, value_enum)]
+    pub controller: Option<ControllerArg>,
+    /// Simulated time of each case, seconds.
+    #[arg(long, value_name = "SECONDS", default_value_t = 6.0)]
+    pub duration: f64,
+    /// Most evaluations of the robustness set (each one move per case).
+    #[arg(long, value_name = "N", default_value_t = 60, value_parser = clap::value_parser!(u32).range(1..=10_000))]
+    pub max_evals: u32,
+    /// Initial simplex: each gain multiplied by this.
+    #[arg(long, value_name = "FACTOR", default_value_t = 2.0)]
+    pub step: f64,
+    /// Largest swing allowed on every case, degrees (default: planned-tracking
+    /// control.planner.max_swing_deg + 0.06; the baselines supervisor.max_swing_deg).
+    #[arg(long, value_name = "DEG")]
+    pub max_swing_deg: Option<f64>,
+    /// Largest force allowed, N (default: control.max_force_n).
+    #[arg(long, value_name = "N")]
+    pub max_force_n: Option<f64>,
+    /// Largest final position error allowed, mm.
+    #[arg(long, value_name = "MM", default_value_t = 1.0)]
+    pub max_final_error_mm: f64,
+    /// Also require every case to stay inside the eq. (15) envelopes of [metrics] (off
+    /// by default: the near time-optimal default leaves the start later than the
+    /// envelope's exponential, docs/tuning.md).
+    #[arg(long)]
+    pub eq15: bool,
+    /// Worker threads for the cases of an evaluation (default: one per CPU).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1024))]
+    pub threads: Option<u32>,
+    /// The configuration layer to write (not overwritten if it exists).
+    #[arg(long, value_name = "FILE", default_value = "tuned.toml")]
+    pub out: PathBuf,
+    /// Print the search and the result as JSON.
     #[arg(long)]
     pub json: bool,
 }

@@ -19,6 +19,7 @@ mod runs;
 mod safety;
 mod sim;
 mod sweep;
+mod tune;
 
 use clap::Parser;
 use cli::{Cli, Command, ConfigCommand};
@@ -151,6 +152,10 @@ fn run(cli: Cli) -> Result<(), Failure> {
                 sweep::run(&config, &args)
             }
         },
+        Command::Tune(args) => {
+            let config = load(args.config.as_deref(), &args.settings)?;
+            tune::run(&config, &args)
+        }
         Command::Doctor(args) => doctor::run(&args),
         Command::Install(args) => install::install(&args),
         Command::Uninstall(args) => install::uninstall(&args),

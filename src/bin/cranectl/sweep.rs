@@ -65,14 +65,7 @@ pub fn run(config: &Config, args: &SweepArgs) -> Result<(), Failure> {
         }
     }
     let (json_path, csv_path) = outputs(&args.out)?;
-    let threads = match args.threads {
-        Some(n) => n as usize,
-        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
-    };
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| Failure::Runtime(format!("cannot start {threads} worker threads: {e}")))?;
+    let (threads, pool) = workers(args.threads)?;
 
     let points = sweep.points();
     let todo: Vec<(usize, &Vec<f64>)> = points
@@ -103,6 +96,19 @@ pub fn run(config: &Config, args: &SweepArgs) -> Result<(), Failure> {
         timing,
         args.json,
     )
+}
+
+/// The pool of worker threads: `threads`, or one per CPU.
+pub fn workers(threads: Option<u32>) -> Result<(usize, rayon::ThreadPool), Failure> {
+    let threads = match threads {
+        Some(n) => n as usize,
+        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| Failure::Runtime(format!("cannot start {threads} worker threads: {e}")))?;
+    Ok((threads, pool))
 }
 
 /// `cranectl sweep merge`.
