@@ -52,7 +52,7 @@ pub fn run(config: &Config, args: &TuneArgs) -> Result<(), Failure> {
     let start = tune::current(&config, gains).map_err(|e| Failure::Input(e.to_string()))?;
     let limits = limits(&config, args)?;
     let cases = tune::robustness_set(&config);
-    let (threads, pool) = workers(args.threads)?;
+    let (_, pool) = workers(args.threads)?;
 
     let mut path: Vec<Evaluation> = Vec::new();
     let evaluate = |x: &[f64], path: &mut Vec<Evaluation>| {
