@@ -265,3 +265,42 @@ fn bad_sweeps_are_refused_naming_the_argument() {
     assert!(String::from_utf8_lossy(&r.stderr).contains("sweep.json exists"));
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// docs/tuning.md's Slurm job array, run here as Slurm would run it (one task per
+/// shard, then the merge): the merged rows are the unsharded sweep's.
+#[test]
+fn the_slurm_job_array_script_runs_the_shards_and_merges_them() {
+    let dir = scratch("slurm");
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/slurm-sweep.sh");
+    let args =
+        "--duration 2 --vary plant.payload_mass_kg=1..1.3:4 --vary plant.friction.coulomb_n=1..2:2";
+    let out = dir.join("cluster");
+    let run = |task: Option<&str>| {
+        let mut c = std::process::Command::new("bash");
+        c.arg(script)
+            .env("CRANECTL", env!("CARGO_BIN_EXE_cranectl"))
+            .env("OUT", &out)
+            .env("SWEEP_ARGS", args)
+            .env("SLURM_ARRAY_TASK_COUNT", "3")
+            .env("SLURM_CPUS_PER_TASK", "1");
+        match task {
+            Some(t) => c.env("SLURM_ARRAY_TASK_ID", t),
+            None => c.arg("merge"),
+        };
+        ok(&c.output().expect("bash runs"))
+    };
+    for task in ["0", "1", "2"] {
+        run(Some(task));
+    }
+    run(None);
+    let whole = dir.join("whole");
+    let mut direct = vec!["sweep", "--out", whole.to_str().unwrap()];
+    direct.extend(args.split(' '));
+    ok(&cranectl(&direct));
+    assert_eq!(
+        read_json(&out.join("whole/sweep.json"))["rows"],
+        read_json(&whole.join("sweep.json"))["rows"]
+    );
+    assert!(out.join("whole/plots").is_dir());
+    let _ = std::fs::remove_dir_all(dir);
+}

@@ -343,7 +343,7 @@ pub struct TuneArgs {
     /// Largest final position error allowed, mm.
     #[arg(long, value_name = "MM", default_value_t = 1.0)]
     pub max_final_error_mm: f64,
-    /// Also require every case to stay inside the eq. (15) envelopes of [metrics] (off
+    /// Also require every case to stay inside the eq. (15) envelopes of `[metrics]` (off
     /// by default: the near time-optimal default leaves the start later than the
     /// envelope's exponential, docs/tuning.md).
     #[arg(long)]
