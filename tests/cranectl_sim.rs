@@ -170,12 +170,12 @@ fn set_lays_single_keys_over_the_config_and_is_checked_like_it() {
     for (args, says) in [
         (
             &["sim", "--set", "plant.payload_mass_kg=-1"][..],
-            "--set plant.payload_mass_kg=-1: plant.payload_mass_kg = -1 is not allowed",
+            "--set plant.payload_mass_kg=-1: plant.payload_mass_kg = -1.0 is not allowed",
         ),
         (&["sim", "--set", "plant.no_such_key=1"], "no_such_key"),
         (
             &["sim", "--set", "payload_mass_kg"],
-            "--set payload_mass_kg: no `=`",
+            "--set payload_mass_kg: not valid TOML: no `=`",
         ),
         (
             &["config", "check", "--set", "runtime.answer_spin_us=900"],
